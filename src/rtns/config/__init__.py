@@ -1,0 +1,1 @@
+"""Configuration: the pydantic schema, shipped presets, TOML loading and dotted-path overrides."""

@@ -1,0 +1,145 @@
+"""Read configurations: TOML files, shipped presets, dotted-path overrides, one clear error for bad input."""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+from pydantic import ValidationError
+
+from rtns.config.schema import SystemConfig
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be run; the message names the field(s) and the reason."""
+
+
+PRESET_PACKAGE = "rtns.config.presets"
+
+
+def list_presets() -> dict[str, str]:
+    """Shipped presets: name -> first line of its description."""
+    found = {}
+    for entry in sorted(resources.files(PRESET_PACKAGE).iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text())
+            found[entry.name[: -len(".toml")]] = str(data.get("description", "")).strip().splitlines()[0:1]
+    return {name: (lines[0] if lines else "") for name, lines in found.items()}
+
+
+def preset_path(name: str) -> Path:
+    entry = resources.files(PRESET_PACKAGE) / f"{name}.toml"
+    if not entry.is_file():
+        raise ConfigError(f"unknown preset {name!r}; available: {', '.join(list_presets())}")
+    return Path(str(entry))
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"configuration file not found: {path}")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML: {err}") from None
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word is a string: --set thrust.kind=table
+
+
+def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """Set fields by dotted path: ``rocket.mass_kg=4.2``, ``sections.wire_rope.length_m=3`` (a list of tables
+    is indexed by position or by its ``name``). Values are TOML literals; a bare word is a string."""
+    data = copy.deepcopy(data)
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"--set {item!r}: expected path.to.field=value")
+        path, text = item.split("=", 1)
+        keys = path.strip().split(".")
+        if not all(keys):
+            raise ConfigError(f"--set {item!r}: empty name in the dotted path")
+        node: Any = data
+        for depth, key in enumerate(keys[:-1]):
+            node = _descend(node, key, ".".join(keys[: depth + 1]))
+        last = keys[-1]
+        if isinstance(node, list):
+            index = _list_index(node, last, path)
+            node[index] = _parse_value(text.strip())
+        elif isinstance(node, dict):
+            node[last] = _parse_value(text.strip())
+        else:
+            raise ConfigError(f"--set {item!r}: {'.'.join(keys[:-1])} is a value, not a table")
+    return data
+
+
+def _descend(node: Any, key: str, where: str) -> Any:
+    if isinstance(node, dict):
+        return node.setdefault(key, {})
+    if isinstance(node, list):
+        return node[_list_index(node, key, where)]
+    raise ConfigError(f"--set: {where} is a value, not a table")
+
+
+def _list_index(items: list, key: str, where: str) -> int:
+    if key.lstrip("-").isdigit():
+        index = int(key)
+        if not -len(items) <= index < len(items):
+            raise ConfigError(f"--set: {where}: index {index} out of range (list of {len(items)})")
+        return index
+    for i, item in enumerate(items):
+        if isinstance(item, dict) and item.get("name") == key:
+            return i
+    names = [item.get("name") for item in items if isinstance(item, dict)]
+    raise ConfigError(f"--set: {where}: no entry named {key!r} (have {names})")
+
+
+def format_validation_error(err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        where = ".".join(str(part) for part in e["loc"] if not str(part).startswith("function-")) or "config"
+        message = e["msg"].removeprefix("Value error, ")
+        got = e.get("input")
+        shown = "" if isinstance(got, (dict, list)) or e["type"] == "missing" else f" (got {got!r})"
+        if isinstance(got, float) and not math.isfinite(got):
+            message = "must be a finite number"
+        lines.append(f"{where}: {message}{shown}")
+    return "invalid configuration:\n  " + "\n  ".join(lines)
+
+
+def validate(data: dict[str, Any], base_dir: Path | None = None) -> SystemConfig:
+    """Validate a configuration dictionary; relative file paths inside it resolve against ``base_dir``."""
+    try:
+        config = SystemConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(format_validation_error(err)) from None
+    thrust = config.thrust
+    if thrust.kind == "table" and base_dir is not None and not Path(thrust.file).is_absolute():
+        thrust.file = str((base_dir / thrust.file).resolve())
+    return config
+
+
+def load_config(
+    source: str | Path | dict[str, Any] | None = None,
+    *,
+    preset: str | None = None,
+    overrides: Iterable[str] = (),
+) -> SystemConfig:
+    """One entry point for every way a user names a configuration: a TOML path, a dict, or a preset name,
+    then dotted-path overrides, then validation."""
+    if (source is None) == (preset is None):
+        raise ConfigError("give a configuration file or a preset name (not both)")
+    if preset is not None:
+        source = preset_path(preset)
+    if isinstance(source, dict):
+        data, base_dir = source, None
+    else:
+        data, base_dir = read_toml(source), Path(source).resolve().parent
+    return validate(apply_overrides(data, overrides), base_dir)

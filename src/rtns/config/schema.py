@@ -1,0 +1,251 @@
+"""Validated description of a rocket-towed system (pydantic models).
+
+Everything a run needs is in one :class:`SystemConfig`. Units are SI in every field; the only angles are the
+fields named ``*_deg`` (degrees, converted once in :mod:`rtns.system.assembly`). Unknown keys, NaN, infinities,
+non-positive masses, lengths and moduli are rejected here, at the boundary, with a message naming the field.
+
+Two ways to describe the towed line:
+
+* ``sections`` (the rocket-towed net form): an ordered list of line sections from the rocket's tail to the
+  fixing point — wire rope, front transition, net (units separated by supporting bars), back transition,
+  retaining rope — meshed automatically, laid in the container and solved for its draped state (eq. 43).
+* ``chain`` (the plain-chain form, for textbook cases): explicit nodes (mass, position, velocity, fixed or
+  held) and the segments between consecutive nodes (EA, rest length, tension law), with or without a rocket.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
+
+
+class Strict(BaseModel):
+    """Base: unknown keys and non-finite numbers are errors."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_assignment=True)
+
+
+# --- tension laws -------------------------------------------------------------------------------------------
+
+
+class LinearLaw(Strict):
+    """Tension-only linear elasticity, eq. (39): T = EA·ε for ε > 0, else 0."""
+
+    kind: Literal["linear"] = "linear"
+
+
+class PaperHysteresisLaw(Strict):
+    """The paper's hysteresis law, eq. (41), exactly as printed: EA·ε while stretching (dl/dt ≥ 0), a·EA·ε
+    while contracting (dl/dt < 0), 0 when slack."""
+
+    kind: Literal["paper_hysteresis"] = "paper_hysteresis"
+    hysteresis_coefficient: float = Field(gt=0, le=1, description="a in eq. (41): net 0.37, retaining rope 0.23")
+
+
+TensionLaw = Annotated[Union[LinearLaw, PaperHysteresisLaw], Field(discriminator="kind")]
+
+
+# --- rocket and motor ---------------------------------------------------------------------------------------
+
+
+class Rocket(Strict):
+    mass_kg: Positive
+    moment_of_inertia_kg_m2: Positive = Field(description="J0 about the centroid (Table 1 prints N·m²; it is kg·m²)")
+    centroid_to_tail_m: Positive = Field(description="l0: centroid C to the tow point P at the tail, eq. (10)")
+    launch_angle_deg: float = Field(gt=-90, lt=90, description="initial pitch θ0 above the horizontal")
+    centroid_x_m: float
+    centroid_y_m: float
+    tow_fitting_mass_kg: NonNegative = Field(0.0, description="mass lumped at P besides half the first segment")
+    initial_velocity_x_mps: float = 0.0
+    initial_velocity_y_mps: float = 0.0
+    initial_pitch_rate_deg_per_s: float = 0.0
+
+
+class NoThrust(Strict):
+    kind: Literal["none"] = "none"
+
+
+class ConstantThrust(Strict):
+    """Constant thrust F along the rocket axis for burn_time_s (Table 1: 1176 N for 1.8 s), eq. (36)."""
+
+    kind: Literal["constant"] = "constant"
+    thrust_N: Positive
+    burn_time_s: Positive
+
+
+class TableThrust(Strict):
+    """Thrust-time table: a CSV file (time_s, thrust_N) or a RASP ``.eng`` motor file. Relative paths are taken
+    from the configuration file's folder; thrust is linear between points and zero outside them."""
+
+    kind: Literal["table"] = "table"
+    file: str = Field(min_length=1)
+    scale: Positive = Field(1.0, description="multiplies every thrust value (motor-to-motor dispersion)")
+
+
+Thrust = Annotated[Union[NoThrust, ConstantThrust, TableThrust], Field(discriminator="kind")]
+
+
+# --- the towed line -----------------------------------------------------------------------------------------
+
+
+class Section(Strict):
+    """One stretch of the towed line. With ``units`` > 1 the section is that many identical units, each
+    ``length_m`` long; with ``supporting_bar_mass_kg`` a rigid bar (a point mass in 2-D) sits at the start of the
+    section and at the end of every unit, so a six-unit net carries seven bars."""
+
+    name: Name
+    length_m: Positive = Field(description="rest length of the section, or of one unit when units > 1")
+    linear_density_kg_per_m: Positive
+    area_mm2: Positive = Field(description="load-bearing cross-section (the four belts together for the net)")
+    modulus_GPa: Positive
+    tension_law: TensionLaw = Field(default_factory=LinearLaw)
+    units: int = Field(1, ge=1)
+    supporting_bar_mass_kg: NonNegative | None = None
+    segment_length_m: Positive | None = Field(None, description="overrides mesh.segment_length_m here")
+
+    @property
+    def axial_stiffness_N(self) -> float:
+        return self.modulus_GPa * 1e9 * self.area_mm2 * 1e-6
+
+    @property
+    def total_length_m(self) -> float:
+        return self.length_m * self.units
+
+
+class Container(Strict):
+    """Where the supporting bars hang before launch: on rails at one height, equally spaced, the first bar
+    (nearest the rocket) in front and the others behind it (towards -x)."""
+
+    first_bar_x_m: float = 0.0
+    rail_height_m: float
+    bar_spacing_m: Positive
+
+
+class FixingPoint(Strict):
+    x_m: float
+    y_m: float
+
+
+class ChainNode(Strict):
+    mass_kg: NonNegative
+    x_m: float
+    y_m: float
+    vx_mps: float = 0.0
+    vy_mps: float = 0.0
+    fixed: bool = False
+    held: bool = Field(False, description="held in place until the release rule frees it")
+
+
+class ChainSegment(Strict):
+    ea_N: Positive
+    rest_length_m: Positive
+    tension_law: TensionLaw = Field(default_factory=LinearLaw)
+
+
+class Chain(Strict):
+    """Explicit chain: segment k joins nodes k and k+1."""
+
+    nodes: list[ChainNode] = Field(min_length=2)
+    segments: list[ChainSegment] = Field(min_length=1)
+    attach_to_rocket: bool = Field(False, description="node 0 is the rocket's tow point P (eq. 10)")
+    solve_statics: bool = Field(False, description="move free nodes to static equilibrium first (eq. 43)")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Chain":
+        if len(self.segments) != len(self.nodes) - 1:
+            raise ValueError(
+                f"chain has {len(self.nodes)} nodes, so it needs {len(self.nodes) - 1} segments, "
+                f"not {len(self.segments)}"
+            )
+        for i, node in enumerate(self.nodes):
+            if node.mass_kg == 0 and not node.fixed and not (i == 0 and self.attach_to_rocket):
+                raise ValueError(f"nodes.{i}.mass_kg: a free node needs a positive mass")
+        return self
+
+
+# --- run settings -------------------------------------------------------------------------------------------
+
+
+class Environment(Strict):
+    gravity_mps2: NonNegative = 9.80665
+
+
+class Mesh(Strict):
+    segment_length_m: Positive = Field(0.25, description="target segment length; each section is split evenly")
+
+
+class Release(Strict):
+    """Initial constraint principle (Section 3.3.2), made explicit.
+
+    A held node stays fixed until the x-component of its resultant force (tension + gravity, never the
+    constraint force) exceeds ``threshold_N`` plus the rail friction ``rail_friction_coefficient`` times the
+    downward load it puts on its rails; then it is free for good. The paper's bare "> 0" rule is
+    ``threshold_N = 0, rail_friction_coefficient = 0``; round-off then frees interior bars, whose draped belts
+    pull almost equally both ways, so the default keeps a small dry friction on the rails.
+    """
+
+    threshold_N: NonNegative = 0.0
+    rail_friction_coefficient: NonNegative = 0.3
+    hold_supporting_bars: bool = True
+    held_sections: list[Name] = Field(default_factory=list, description="sections whose every node is held too")
+
+
+class Numerics(Strict):
+    integrator: Literal["rk4", "symplectic_euler"] = "rk4"
+    dt_s: Positive | None = Field(None, description="fixed step; None: the stable-step rule (rtns.core.stepping)")
+    safety_factor: float = Field(0.5, gt=0, le=1, description="fraction of the integrator's stability limit")
+    t_end_s: Positive = 10.0
+    output_interval_s: Positive = 1e-3
+    stop_at_landing: bool = True
+    max_strain: Positive = Field(1.0, description="a strain above this is a numerical blow-up, not physics")
+
+
+class SystemConfig(Strict):
+    name: str = "unnamed"
+    description: str = ""
+    model: Literal["paper"] = "paper"
+    rocket: Rocket | None = None
+    thrust: Thrust = Field(default_factory=NoThrust)
+    environment: Environment = Field(default_factory=Environment)
+    mesh: Mesh = Field(default_factory=Mesh)
+    release: Release = Field(default_factory=Release)
+    numerics: Numerics = Field(default_factory=Numerics)
+    sections: list[Section] | None = None
+    container: Container | None = None
+    fixing_point: FixingPoint | None = None
+    chain: Chain | None = None
+
+    @model_validator(mode="after")
+    def _layout(self) -> "SystemConfig":
+        if (self.sections is None) == (self.chain is None):
+            raise ValueError("give exactly one of 'sections' (towed line) or 'chain' (explicit nodes)")
+        if self.chain is not None:
+            if self.chain.attach_to_rocket and self.rocket is None:
+                raise ValueError("chain.attach_to_rocket: needs a [rocket] table")
+            return self
+        if self.rocket is None:
+            raise ValueError("rocket: a towed line ('sections') needs a [rocket] table")
+        if self.fixing_point is None:
+            raise ValueError("fixing_point: a towed line ('sections') must end at a fixing point")
+        names = [s.name for s in self.sections]
+        if len(set(names)) != len(names):
+            raise ValueError(f"sections: names must be unique, got {names}")
+        for held in self.release.held_sections:
+            if held not in names:
+                raise ValueError(f"release.held_sections: no section named {held!r} (sections: {names})")
+        if any(s.supporting_bar_mass_kg is not None for s in self.sections) and self.container is None:
+            raise ValueError("container: sections with supporting bars need a [container] to hang them in")
+        if self.rocket.centroid_y_m <= 0:
+            raise ValueError("rocket.centroid_y_m: the rocket must start above the ground (y > 0)")
+        return self
+
+    def section(self, name: str) -> Section:
+        for s in self.sections or []:
+            if s.name == name:
+                return s
+        raise KeyError(name)

@@ -1,0 +1,1 @@
+"""Results: the Result object, netCDF and JSON files, written atomically."""

@@ -1,0 +1,188 @@
+"""run a configuration: assemble, integrate, return a :class:`~rtns.results.Result`.
+
+``simulate(config)`` is the whole public API of a run; the CLI only wraps it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from rtns.config.schema import SystemConfig
+from rtns.core import integrators
+from rtns.core.equations import ROCKET_DOF, Model
+from rtns.core.stepping import align_to_output, highest_frequency, stable_step
+from rtns.results.result import Result, RunInfo
+from rtns.system.assembly import System, build_system
+
+
+class SimulationError(RuntimeError):
+    """A run that blew up numerically; the message names the time, the node or element and a remedy."""
+
+
+@dataclass(frozen=True)
+class StepChoice:
+    dt: float
+    sample_every: int
+    omega_max: float
+    rule: str
+
+
+def make_model(system: System) -> Model:
+    r = system.rocket
+    return Model(
+        node_mass=system.node_mass,
+        rest_length=system.rest_length,
+        axial_stiffness=system.axial_stiffness,
+        law_id=system.law_id,
+        law_params=system.law_params,
+        gravity=float(system.gravity),
+        has_rocket=r is not None,
+        rocket_mass=r.mass if r else 1.0,
+        rocket_inertia=r.inertia if r else 1.0,
+        tail_distance=r.tail_distance if r else 0.0,
+        thrust_times=system.thrust_times,
+        thrust_forces=system.thrust_forces,
+    )
+
+
+def initial_state(system: System) -> np.ndarray:
+    n = system.n_nodes
+    y = np.zeros(2 * (ROCKET_DOF + 2 * n))
+    ndof = ROCKET_DOF + 2 * n
+    r = system.rocket
+    if r is not None:
+        y[:ROCKET_DOF] = (r.pitch, *r.centroid)
+        y[ndof : ndof + ROCKET_DOF] = (r.pitch_rate, *r.velocity)
+    y[ROCKET_DOF:ndof] = system.node_position.ravel()
+    y[ndof + ROCKET_DOF :] = system.node_velocity.ravel()
+    return y
+
+
+def choose_step(config: SystemConfig, system: System) -> StepChoice:
+    num = config.numerics
+    omega = highest_frequency(
+        system.node_mass, system.node_kind, system.rest_length, system.axial_stiffness, system.rocket
+    )
+    if num.dt_s is not None:
+        dt, rule = num.dt_s, "fixed"
+    else:
+        dt = stable_step(num.integrator, num.safety_factor, omega)
+        rule = f"stable-step rule: {num.safety_factor} x limit / omega_max"
+        if not math.isfinite(dt):
+            dt = num.output_interval_s
+    dt, sample_every = align_to_output(min(dt, num.output_interval_s), num.output_interval_s)
+    return StepChoice(dt, sample_every, omega, rule)
+
+
+def _retaining_span(system: System) -> np.ndarray:
+    elements = system.retaining_elements
+    if elements.size == 0:
+        return np.array([-1.0, -1.0, 0.0])
+    return np.array([elements[0], elements[-1] + 1, system.rest_length[elements].sum()], dtype=float)
+
+
+def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
+    """Simulate a validated configuration from t = 0 until landing (by default) or t_end."""
+    system = build_system(config)
+    model = make_model(system)
+    step = choose_step(config, system)
+    num = config.numerics
+    y = initial_state(system)
+    kind = system.node_kind.copy()
+    release_time = np.full(system.n_nodes, np.nan)
+    release_rule = np.array([config.release.threshold_N, config.release.rail_friction_coefficient])
+    track = integrators.new_track()
+    retaining = _retaining_span(system)
+    tow = system.tow_elements.astype(np.int64)
+    integrator = integrators.INTEGRATORS[num.integrator]
+    total_steps = math.ceil(num.t_end_s / step.dt * (1.0 - 1e-12))
+    chunk = step.sample_every * max(1, round(4000 / step.sample_every))
+    buffers = _Buffers(chunk // step.sample_every + 2, y.size, system.n_nodes - 1)
+    status = np.zeros(4, dtype=np.int64)
+
+    def run(n_steps: int, step0: int, t0: float) -> None:
+        integrators.advance(
+            model, y, t0, step.dt, n_steps, step0, integrator, kind, release_rule, release_time,
+            tow, retaining, track, step.sample_every, num.stop_at_landing, num.max_strain,
+            buffers.t, buffers.y, buffers.tension, status,
+        )
+
+    run(0, 0, 0.0)  # compile or load the kernels before the clock starts
+    bar = _progress(progress, num.t_end_s)
+    samples: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    done = 0
+    wall = 0.0
+    while done < total_steps:
+        n_steps = min(chunk, total_steps - done)
+        started = time.perf_counter()
+        run(n_steps, done, done * step.dt)
+        wall += time.perf_counter() - started
+        samples.append(buffers.take(int(status[2])))
+        done += int(status[1])
+        if bar is not None:
+            bar.update(done * step.dt - bar.n)
+        if status[0] != integrators.RUNNING:
+            break
+    if bar is not None:
+        bar.close()
+    code = int(status[0])
+    t_stop = done * step.dt
+    if code in (integrators.NON_FINITE, integrators.RUNAWAY_STRAIN):
+        raise SimulationError(_blow_up_message(code, int(status[3]), t_stop, system, step))
+    if code == integrators.RUNNING:  # reached t_end: keep the final state too
+        final = _Buffers(1, y.size, system.n_nodes - 1)
+        integrators.record_sample(model, t_stop, y, kind, 0, final.t, final.y, final.tension)
+        samples.append(final.take(1))
+    t_out, y_out, tension_out = (np.concatenate(parts) for parts in zip(*samples))
+    if t_out.size > 1 and t_out[-1] <= t_out[-2]:  # the landing step may coincide with a sample
+        t_out, y_out, tension_out = t_out[:-1], y_out[:-1], tension_out[:-1]
+    info = RunInfo(
+        integrator=num.integrator,
+        dt_s=step.dt,
+        step_rule=step.rule,
+        omega_max_rad_s=step.omega_max,
+        steps=done,
+        wall_time_s=wall,
+        stopped="landed" if code == integrators.LANDED else "t_end",
+        track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
+        release_time_s=release_time,
+    )
+    return Result.from_run(config, system, info, t_out, y_out, tension_out)
+
+
+class _Buffers:
+    def __init__(self, rows: int, state_size: int, n_elements: int):
+        self.t = np.empty(rows)
+        self.y = np.empty((rows, state_size))
+        self.tension = np.empty((rows, n_elements))
+
+    def take(self, count: int):
+        return self.t[:count].copy(), self.y[:count].copy(), self.tension[:count].copy()
+
+
+def _progress(enabled: bool, total: float):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="s", unit_scale=False, desc="simulating", bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
+
+
+def _blow_up_message(code: int, index: int, t: float, system: System, step: StepChoice) -> str:
+    if code == integrators.NON_FINITE:
+        where = "the rocket" if index < 0 else f"node {index} ({system.node_section[index]})"
+        what = f"a non-finite (NaN or infinite) state at {where}"
+    else:
+        what = (
+            f"runaway stretch of element {index} ({system.element_section[index]}): strain above "
+            "numerics.max_strain"
+        )
+    return (
+        f"the simulation blew up at t = {t:.6f} s: {what}. dt = {step.dt:.3g} s ({step.rule}). "
+        "Try a smaller step (--dt, or a smaller numerics.safety_factor) or a coarser mesh "
+        "(mesh.segment_length_m)."
+    )

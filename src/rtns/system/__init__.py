@@ -1,0 +1,1 @@
+"""System assembly: sections to nodes and elements; the initial draped state (statics)."""

@@ -1,0 +1,201 @@
+"""The initial draped state: static equilibrium of the chain between its anchors, eq. (43).
+
+With every velocity and acceleration zero, eq. (43) says each free lumped mass balances its weight against
+the tensions of its two elements. Anchors (the rocket's tow point, the supporting bars on their rails, the
+fixing point) are given; the spans between consecutive anchors are solved
+
+1. span by span, exactly, for a discrete elastic chain (shooting on the two unknowns H, V0: the horizontal
+   tension is constant along a span and the vertical tension grows by each node's weight), started from the
+   inextensible continuous catenary, then
+2. all together by Newton's method on the force residual with the analytic tangent stiffness — the paper's
+   method — whose final residual is reported.
+
+Statics uses the loading branch of each law: linear, tension-only T = EA·ε (the paper's eqs. 39/41 while
+stretching).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse
+import scipy.sparse.linalg
+
+
+class StaticsError(RuntimeError):
+    """The draped state could not be found; the message names the span or node."""
+
+
+@dataclass(frozen=True)
+class StaticSolution:
+    position: np.ndarray  # (n, 2)
+    tension: np.ndarray  # (n - 1,)
+    residual_N: float  # largest force imbalance on a free node
+    newton_iterations: int
+
+
+def catenary_parameter(span: float, rise: float, length: float) -> float:
+    """a of the inextensible catenary y = a·cosh(x/a) through two points ``span`` apart horizontally and
+    ``rise`` apart vertically, of arc ``length``: sqrt(L² − h²) = 2a·sinh(s/2a)."""
+    target = math.sqrt(length**2 - rise**2)
+
+    def gap(a: float) -> float:
+        return 2.0 * a * math.sinh(span / (2.0 * a)) - target
+
+    lo = span / 1400.0  # sinh overflows below this
+    hi = span
+    while gap(hi) > 0:
+        hi *= 2.0
+    return scipy.optimize.brentq(gap, lo, hi, xtol=1e-14 * span, maxiter=400)
+
+
+def shoot_span(start, masses, rest_lengths, stiffness, gravity, horizontal, vertical0):
+    """Node positions of a discrete elastic chain leaving ``start`` with end tension (H, V0) in its first
+    segment (eq. 43 node by node: V grows by each interior node's weight)."""
+    n_seg = rest_lengths.size
+    vertical = vertical0 + gravity * np.concatenate(([0.0], np.cumsum(masses)))[:n_seg]
+    magnitude = np.hypot(horizontal, vertical)
+    length = rest_lengths * (1.0 + magnitude / stiffness)
+    steps = np.column_stack((horizontal * length / magnitude, vertical * length / magnitude))
+    return start + np.vstack((np.zeros(2), np.cumsum(steps, axis=0))), magnitude
+
+
+def solve_span(start, end, masses, rest_lengths, stiffness, gravity):
+    """Exact discrete elastic chain between two anchors; returns interior positions (m, 2)."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    sign = 1.0 if end[0] >= start[0] else -1.0  # solve with the span running towards +x
+    span, rise = abs(end[0] - start[0]), end[1] - start[1]
+    total = rest_lengths.sum()
+    chord = math.hypot(span, rise)
+    weight = gravity * masses.sum()
+    if gravity == 0.0 or weight == 0.0 or span < 1e-9 * total:
+        # no weight or a vertical span: a straight line, stretched if needed
+        fractions = np.concatenate(([0.0], np.cumsum(rest_lengths))) / total
+        return (start + np.outer(fractions, end - start))[1:-1]
+    per_length = weight / total
+    if chord < total * (1.0 - 1e-9):
+        a = catenary_parameter(span, rise, total)
+        x_low = span / 2.0 - a * math.asinh(rise / (2.0 * a * math.sinh(span / (2.0 * a))))
+        h_guess = per_length * a
+        v_guess = h_guess * math.sinh(-x_low / a)
+    else:  # taut: the chord stretches the line
+        strain = max(chord / total - 1.0, 1e-6)
+        h_guess = float(stiffness.min()) * strain * span / chord
+        v_guess = h_guess * rise / span - weight / 2.0
+    scale = max(h_guess, weight, 1e-12)
+    local_start = np.array([0.0, 0.0])
+    local_end = np.array([span, rise])
+
+    def residual(z):
+        points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, z[0] * scale, z[1] * scale)
+        return (points[-1] - local_end) / chord
+
+    root = scipy.optimize.root(residual, [h_guess / scale, v_guess / scale], method="hybr", tol=1e-14)
+    if not root.success and np.max(np.abs(root.fun)) > 1e-9:
+        raise StaticsError(f"span from {start.tolist()} to {end.tolist()}: {root.message}")
+    points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, root.x[0] * scale, root.x[1] * scale)
+    interior = points[1:-1].copy()
+    interior[:, 0] = start[0] + sign * interior[:, 0]
+    interior[:, 1] += start[1]
+    return interior
+
+
+def element_forces(position, rest_lengths, stiffness):
+    """Tension, unit vector and length of each element of a chain (element k joins nodes k, k+1)."""
+    d = np.diff(position, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    unit = d / length[:, None]
+    tension = np.where(length > rest_lengths, stiffness * (length - rest_lengths) / rest_lengths, 0.0)
+    return tension, unit, length
+
+
+def force_residual(position, masses, rest_lengths, stiffness, gravity):
+    """Net static force on every node: tensions plus weight (eq. 43 with q̇ = q̈ = 0)."""
+    tension, unit, _ = element_forces(position, rest_lengths, stiffness)
+    force = np.zeros_like(position)
+    force[:, 1] -= masses * gravity
+    pull = tension[:, None] * unit
+    force[:-1] += pull
+    force[1:] -= pull
+    return force
+
+
+def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, max_iterations=50):
+    """Newton's method on the free nodes' force residual, with a backtracking line search."""
+    free = np.flatnonzero(~anchored)
+    index = -np.ones(position.shape[0], dtype=int)
+    index[free] = np.arange(free.size)
+    x = position.copy()
+
+    def residual_norm(p):
+        return np.max(np.abs(force_residual(p, masses, rest_lengths, stiffness, gravity)[free]), initial=0.0)
+
+    for iteration in range(max_iterations + 1):
+        force = force_residual(x, masses, rest_lengths, stiffness, gravity)
+        norm = np.max(np.abs(force[free]), initial=0.0)
+        if norm <= tol_N or free.size == 0:
+            return x, norm, iteration
+        jac = _stiffness_matrix(x, rest_lengths, stiffness, index, free.size)
+        step = scipy.sparse.linalg.spsolve(jac, force[free].ravel()).reshape(-1, 2)
+        if not np.all(np.isfinite(step)):
+            break
+        alpha = 1.0
+        while alpha > 1e-4:
+            trial = x.copy()
+            trial[free] += alpha * step
+            if residual_norm(trial) < norm:
+                break
+            alpha *= 0.5
+        x = trial
+    worst = free[np.argmax(np.abs(force_residual(x, masses, rest_lengths, stiffness, gravity)[free]).max(axis=1))]
+    raise StaticsError(
+        f"Newton's method did not converge in {max_iterations} iterations: residual {norm:.3g} N "
+        f"(tolerance {tol_N:.3g} N), worst at node {worst}"
+    )
+
+
+def _stiffness_matrix(position, rest_lengths, stiffness, index, n_free):
+    """K = −∂F/∂x over the free nodes; taut element: (T/l)(I − uuᵀ) + (EA/l0)uuᵀ, slack: 0."""
+    tension, unit, length = element_forces(position, rest_lengths, stiffness)
+    taut = length > rest_lengths
+    rows, cols, vals = [], [], []
+    for e in np.flatnonzero(taut):
+        u = unit[e]
+        k = (tension[e] / length[e]) * (np.eye(2) - np.outer(u, u)) + (stiffness[e] / rest_lengths[e]) * np.outer(u, u)
+        for a, b, sign in ((e, e, 1.0), (e + 1, e + 1, 1.0), (e, e + 1, -1.0), (e + 1, e, -1.0)):
+            ia, ib = index[a], index[b]
+            if ia < 0 or ib < 0:
+                continue
+            for r in range(2):
+                for c in range(2):
+                    rows.append(2 * ia + r)
+                    cols.append(2 * ib + c)
+                    vals.append(sign * k[r, c])
+    n = 2 * n_free
+    matrix = scipy.sparse.csc_matrix((vals, (rows, cols)), shape=(n, n))
+    # a node between two slack elements has no stiffness at all: keep it where it is
+    diag = np.asarray(abs(matrix).sum(axis=1)).ravel()
+    floor = scipy.sparse.diags(np.where(diag == 0.0, 1.0, 0.0))
+    return (matrix + floor).tocsc()
+
+
+def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None):
+    """Static equilibrium of a chain whose ``anchored`` nodes are given: shooting per span, then Newton."""
+    position = np.asarray(position, float).copy()
+    anchors = np.flatnonzero(anchored)
+    if anchors.size < 2 or anchors[0] != 0 or anchors[-1] != position.shape[0] - 1:
+        raise StaticsError("the draped state needs both end nodes of the chain anchored")
+    for a, b in zip(anchors[:-1], anchors[1:]):
+        if b - a < 2:
+            continue
+        position[a + 1 : b] = solve_span(
+            position[a], position[b], masses[a + 1 : b], rest_lengths[a:b], stiffness[a:b], gravity
+        )
+    if tol_N is None:
+        tol_N = 1e-9 * max(gravity * masses.sum(), 1.0)
+    solved, residual, iterations = newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N)
+    tension, _, _ = element_forces(solved, rest_lengths, stiffness)
+    return StaticSolution(solved, tension, float(residual), iterations)
