@@ -1,0 +1,115 @@
+"""Command line: a thin layer over the Python API (parse, call, print, set the exit status).
+
+Exit status: 0 success, 2 bad input (configuration, files), 3 a run that blew up numerically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rtns.config.loading import ConfigError, list_presets, load_config
+
+EXIT_INPUT = 2
+EXIT_BLOW_UP = 3
+
+OUTPUT_FILES = ("result.nc", "summary.json", "ballistic_curve.png", "rocket_states.png", "wire_rope_tension.png",
+                "deployment.png", "deployment.gif")
+
+KEY_RESULTS = [
+    ("flight_time_s", "flight time", "s"),
+    ("range_m", "range", "m"),
+    ("apex_m", "apex", "m"),
+    ("first_bar_release_s", "first bar released", "s"),
+    ("retaining_rope_taut_s", "retaining rope taut", "s"),
+    ("max_speed_mps", "max speed", "m/s"),
+    ("max_wire_rope_tension_N", "max wire rope tension", "N"),
+    ("dt_s", "time step", "s"),
+    ("wall_time_s", "integration wall time", "s"),
+]
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rtns", description="Simulate rocket-towed systems.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sim = sub.add_parser("simulate", help="simulate one flight and write result.nc, summary.json and plots")
+    sim.add_argument("config", nargs="?", help="TOML system description")
+    sim.add_argument("--preset", help="a shipped preset instead of a file (see `rtns presets`)")
+    sim.add_argument("--out", required=True, type=Path, help="output folder")
+    sim.add_argument("--dt", type=float, help="fixed time step in s (default: the stable-step rule)")
+    sim.add_argument("--integrator", choices=["rk4", "symplectic_euler"])
+    sim.add_argument("--t-end", type=float, help="end time in s")
+    sim.add_argument(
+        "--set", action="append", default=[], metavar="PATH=VALUE",
+        help="override any field by its dotted path, e.g. --set rocket.mass_kg=4.2 (repeatable)",
+    )
+    sim.add_argument("--paper-numerics", action="store_true", help="the paper's RK4 with dt = 1e-6 s")
+    sim.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    sim.add_argument("--animate", action="store_true", help="also write deployment.gif")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sub.add_parser("presets", help="list the shipped presets")
+    return parser
+
+
+def _overrides(args) -> list[str]:
+    items = list(args.set)
+    if args.paper_numerics:
+        items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6"]
+    if args.integrator:
+        items.append(f"numerics.integrator={args.integrator}")
+    if args.dt is not None:
+        items.append(f"numerics.dt_s={args.dt!r}")
+    if args.t_end is not None:
+        items.append(f"numerics.t_end_s={args.t_end!r}")
+    return items
+
+
+def _simulate(args) -> int:
+    from rtns.simulate import SimulationError, simulate  # numba loads only when a run is asked for
+
+    if (args.config is None) == (args.preset is None):
+        raise ConfigError("give a configuration file or --preset NAME (not both)")
+    config = load_config(args.config, preset=args.preset, overrides=_overrides(args))
+    out: Path = args.out
+    for stale in OUTPUT_FILES:  # a failed run must not leave an earlier run's files looking like its own
+        (out / stale).unlink(missing_ok=True)
+    try:
+        result = simulate(config, progress=not args.quiet)
+    except SimulationError as err:
+        print(f"rtns: {err}", file=sys.stderr)
+        return EXIT_BLOW_UP
+    written = [result.to_netcdf(out / "result.nc"), result.write_summary(out / "summary.json")]
+    if not args.no_plots or args.animate:
+        from rtns.plots.figures import save_all
+
+        written += save_all(result, out, animate=args.animate)
+    summary = result.summary()
+    print(f"{config.name}: {summary['stopped']} after {summary['steps']} steps")
+    for key, label, unit in KEY_RESULTS:
+        value = summary.get(key)
+        if value is not None:
+            print(f"  {label:<24} {value:.6g} {unit}")
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "presets":
+            for name, description in list_presets().items():
+                print(f"{name:<20} {description}")
+            return 0
+        return _simulate(args)
+    except ConfigError as err:
+        print(f"rtns: {err}", file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as err:
+        print(f"rtns: {err}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())
