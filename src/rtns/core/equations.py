@@ -44,7 +44,7 @@ Model = namedtuple(
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tow_point(q, qd, l0, pos, vel):
     """P = C − l0·n(θ0) and its velocity (eq. 10), written into node 0."""
     c, s = np.cos(q[0]), np.sin(q[0])
@@ -54,7 +54,7 @@ def tow_point(q, qd, l0, pos, vel):
     vel[0, 1] = qd[2] - l0 * c * qd[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def element_forces(model, pos, vel, node_force, element_tension, element_strain):
     """Tension of every element (eq. 40) added to its two nodes, plus each node's weight (eq. 42)."""
     n = pos.shape[0]
@@ -73,7 +73,9 @@ def element_forces(model, pos, vel, node_force, element_tension, element_strain)
             continue
         ux, uy = dx / length, dy / length
         rate = ((vel[e + 1, 0] - vel[e, 0]) * ux + (vel[e + 1, 1] - vel[e, 1]) * uy) / l0
-        t = tension(model.law_id[e], model.law_params[e], model.axial_stiffness[e], strain, rate)
+        row = model.law_params
+        params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
+        t = tension(model.law_id[e], params, model.axial_stiffness[e], strain, rate)
         element_tension[e] = t
         node_force[e, 0] += t * ux
         node_force[e, 1] += t * uy
@@ -81,7 +83,7 @@ def element_forces(model, pos, vel, node_force, element_tension, element_strain)
         node_force[e + 1, 1] -= t * uy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rocket_accelerations(model, t, q, qd, force_on_tail, out):
     """Solve the 3×3 rocket block of eq. (35) for (θ̈0, ẍ0, ÿ0)."""
     theta, omega = q[0], qd[0]
@@ -109,7 +111,7 @@ def rocket_accelerations(model, t, q, qd, force_on_tail, out):
     out[2] = (b2 - a02 * alpha) / a11
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def derivatives(model, t, y, kind, dy, pos, vel, node_force, element_tension, element_strain):
     """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions) on the way."""
     ndof = y.size // 2

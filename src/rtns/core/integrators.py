@@ -70,12 +70,18 @@ def release_held_nodes(t, kind, node_force, threshold, friction, release_time):
 
 @njit(cache=True)
 def _first_non_finite_node(y):
+    """-2 when y is finite, else the first offending node (-1: the rocket)."""
+    total = 0.0
+    for k in range(y.size):
+        total += y[k]
+    if np.isfinite(total):  # one sum catches any NaN or infinity; search only when it is not finite
+        return -2
     ndof = y.size // 2
     for k in range(y.size):
         if not np.isfinite(y[k]):
             j = k % ndof
             return -1 if j < ROCKET_DOF else (j - ROCKET_DOF) // 2
-    return -2
+    return -2  # the sum overflowed although every entry is finite
 
 
 @njit(cache=True)

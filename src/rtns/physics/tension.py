@@ -27,15 +27,17 @@ def law_arrays(law) -> tuple[int, np.ndarray]:
     raise ValueError(f"unknown tension law {law.kind!r}")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tension(law_id, params, axial_stiffness, strain, strain_rate):
     """Tension (N) of one element: zero when slack (eq. 39); eq. (41) scales the contracting branch by a.
 
-    ``strain`` = (l - l0)/l0, ``strain_rate`` = (dl/dt)/l0, ``axial_stiffness`` = EA.
+    ``params`` is the law's parameter row as a tuple of floats (scalars, not an array view: passing arrays
+    into a kernel costs reference counting on every call), ``strain`` = (l - l0)/l0, ``strain_rate`` =
+    (dl/dt)/l0, ``axial_stiffness`` = EA.
     """
-    if strain <= 0.0:
-        return 0.0
-    force = axial_stiffness * strain
+    # written without early returns: strains hover around zero in slack spans, and unpredictable branches
+    # cost more than the arithmetic
+    force = axial_stiffness * max(strain, 0.0)
     if law_id == PAPER_HYSTERESIS and strain_rate < 0.0:
         force *= params[0]
     return force
