@@ -221,6 +221,13 @@ def _system_limits(result: Result, indices: Sequence[int]) -> Limits:
     return (x.min() - pad, x.max() + pad), (min(y.min(), 0.0) - pad, max(y.max(), 0.0) + pad)
 
 
+def _plot_height(limits: Limits, width: float) -> float:
+    """Height (in) of an equal-aspect plot ``width`` wide, kept between a strip and a square so that a tall
+    hanging chain or a flat line still gives a usable figure."""
+    (x0, x1), (y0, y1) = limits
+    return width * float(np.clip((y1 - y0) / (x1 - x0), 0.25, 1.0))
+
+
 def _style_system_axes(ax: Axes, limits: Limits, title: str) -> None:
     ax.axhline(0.0, color="0.4", linewidth=0.8, zorder=1)
     ax.set(xlim=limits[0], ylim=limits[1], xlabel="x (m)", ylabel="y (m)", title=title)
@@ -255,9 +262,8 @@ def deployment_snapshots(result: Result, times: Sequence[float] | None = None, o
     limits = _system_limits(result, indices)
     t = result.dataset.time.values
     title = f"Deployment — {result.config.name}"
-    (x0, x1), (y0, y1) = limits
     if overlay:
-        fig = Figure(figsize=(12, 12 * (y1 - y0) / (x1 - x0) + 1.5), layout="constrained")
+        fig = Figure(figsize=(12, _plot_height(limits, 12) + 1.5), layout="constrained")
         ax = fig.add_subplot()
         for k, index in enumerate(indices):
             strength = 0.35 + 0.65 * (k + 1) / len(indices)
@@ -268,7 +274,7 @@ def deployment_snapshots(result: Result, times: Sequence[float] | None = None, o
     else:
         ncols = 2 if len(indices) > 1 else 1
         nrows = -(-len(indices) // ncols)
-        panel_height = 5.3 * (y1 - y0) / (x1 - x0) + 0.45  # the axes box is narrower than its 6 in column
+        panel_height = _plot_height(limits, 5.3) + 0.45  # the axes box is narrower than its 6 in column
         fig = Figure(figsize=(6 * ncols, nrows * panel_height + 1.2), layout="constrained")
         axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
         for ax, index in zip(axes, indices):
@@ -298,13 +304,15 @@ def animate(result: Result, path: str | Path, fps: int = 25, max_frames: int = 1
     t = result.dataset.time.values
     frames = np.unique(np.linspace(0, t.size - 1, min(max_frames, t.size)).round().astype(int))
     limits = _system_limits(result, frames)
-    (x0, x1), (y0, y1) = limits
-    fig = Figure(figsize=(10, 10 * (y1 - y0) / (x1 - x0) + 1.5), layout="constrained")
+    fig = Figure(figsize=(10, _plot_height(limits, 10) + 1.5), layout="constrained")
     ax = fig.add_subplot()
     drawing = _SystemDrawing(ax, result, int(frames[0]))
     clock = ax.text(0.99, 0.97, "", transform=ax.transAxes, ha="right", va="top")
     _style_system_axes(ax, limits, f"Deployment — {result.config.name}")
     _system_legend(fig, result)
+    # Lay out once: the frame never changes size, and constrained layout per frame triples the run time.
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
 
     def frame(index):
         clock.set_text(f"t = {t[index]:.2f} s")

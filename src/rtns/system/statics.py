@@ -93,9 +93,19 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity):
         points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, z[0] * scale, z[1] * scale)
         return (points[-1] - local_end) / chord
 
-    root = scipy.optimize.root(residual, [h_guess / scale, v_guess / scale], method="hybr", tol=1e-14)
-    if not root.success and np.max(np.abs(root.fun)) > 1e-9:
-        raise StaticsError(f"span from {start.tolist()} to {end.tolist()}: {root.message}")
+    # the continuous catenary is a good guess for fine meshes; coarse deep spans may need a nearby one
+    for factor in (1.0, 0.7, 1.4, 0.5, 2.0, 0.3, 3.0):
+        guess = [factor * h_guess / scale, v_guess / scale]
+        root = scipy.optimize.root(residual, guess, method="hybr", tol=1e-14)
+        if np.max(np.abs(root.fun)) < 1e-10:
+            break
+    else:
+        raise StaticsError(
+            f"the span from {np.round(start, 4).tolist()} to {np.round(end, 4).tolist()} ({rest_lengths.size} "
+            f"segments, {total:.3g} m of line) has no draped state the shooting method could find: "
+            f"{root.message.strip()} A deep span on few segments is the usual cause: use a finer mesh "
+            "(mesh.segment_length_m)."
+        )
     points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, root.x[0] * scale, root.x[1] * scale)
     interior = points[1:-1].copy()
     interior[:, 0] = start[0] + sign * interior[:, 0]
