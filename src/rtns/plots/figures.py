@@ -33,8 +33,9 @@ SECTION_COLOURS = {
 OTHER_SECTION_COLOUR = "tab:gray"
 BAR_COLOUR = "blue"
 ROCKET_COLOUR = "green"
-# The real body (about 0.5 m) would vanish at the scale of the whole system, so it is drawn longer.
-ROCKET_DRAWN_LENGTH_M = 1.5
+# Drawn length of the rocket as a fraction of the plot's width: the real body (about 0.5 m) would vanish at
+# the scale of the whole system. Less than the plot's padding, so the nose is never clipped.
+ROCKET_DRAWN_FRACTION = 0.035
 
 EVENT_STYLES = {  # event kind -> (legend label, colour)
     "bar": ("supporting bar released", "tab:blue"),
@@ -167,12 +168,16 @@ def wire_rope_tension(result: Result, ax: Axes | None = None) -> Figure:
 # --- the whole system ---------------------------------------------------------------------------------------
 
 
+Limits = tuple[tuple[float, float], tuple[float, float]]
+
+
 class _SystemDrawing:
     """The line (coloured by section), supporting bars, rocket and its path so far at one sample; update()
     moves them to another sample, for animation."""
 
-    def __init__(self, ax: Axes, result: Result, index: int, strength: float = 1.0):
+    def __init__(self, ax: Axes, result: Result, index: int, limits: Limits, strength: float = 1.0):
         self.ds = result.dataset
+        self.rocket_length = ROCKET_DRAWN_FRACTION * (limits[0][1] - limits[0][0])
         self.has_rocket = _has_rocket(result)
         self.bars = np.flatnonzero(self.ds.node_is_bar.values)
         colours = [_faded(_section_colour(s), strength) for s in self.ds.element_section.values]
@@ -189,10 +194,10 @@ class _SystemDrawing:
         self.line.set_segments(np.stack([xy[:-1], xy[1:]], axis=1))
         self.bar_dots.set_offsets(xy[self.bars] if self.bars.size else np.empty((0, 2)))
         if self.has_rocket:
+            # Drawn forward from the tow point (node 0, the tail) so the wire rope stays attached to it.
             pitch = np.radians(float(ds.rocket_pitch_deg))
-            half = 0.5 * ROCKET_DRAWN_LENGTH_M * np.array([np.cos(pitch), np.sin(pitch)])
-            centre = np.array([float(ds.rocket_x), float(ds.rocket_y)])
-            self.rocket.set_data(*np.column_stack([centre - half, centre + half]))
+            nose = xy[0] + self.rocket_length * np.array([np.cos(pitch), np.sin(pitch)])
+            self.rocket.set_data(*np.column_stack([xy[0], nose]))
             self.path.set_data(self.ds.rocket_x.values[: index + 1], self.ds.rocket_y.values[: index + 1])
         return [self.line, self.bar_dots, self.rocket, self.path]
 
@@ -203,9 +208,6 @@ class _SystemDrawing:
             return float(ds.rocket_x), float(ds.rocket_y)
         top = int(np.argmax(ds.node_y.values))
         return float(ds.node_x[top]), float(ds.node_y[top])
-
-
-Limits = tuple[tuple[float, float], tuple[float, float]]
 
 
 def _system_limits(result: Result, indices: Sequence[int]) -> Limits:
@@ -222,10 +224,10 @@ def _system_limits(result: Result, indices: Sequence[int]) -> Limits:
 
 
 def _plot_height(limits: Limits, width: float) -> float:
-    """Height (in) of an equal-aspect plot ``width`` wide, kept between a strip and a square so that a tall
-    hanging chain or a flat line still gives a usable figure."""
+    """Height (in) of an equal-aspect axes in a column ``width`` wide (less its tick labels), kept between a
+    strip and a square so that a tall hanging chain or a flat line still gives a usable figure."""
     (x0, x1), (y0, y1) = limits
-    return width * float(np.clip((y1 - y0) / (x1 - x0), 0.25, 1.0))
+    return (width - 0.8) * float(np.clip((y1 - y0) / (x1 - x0), 0.25, 1.0))
 
 
 def _style_system_axes(ax: Axes, limits: Limits, title: str) -> None:
@@ -244,9 +246,9 @@ def _system_legend(fig: Figure, result: Result) -> None:
     if result.system.bar_nodes.size:
         handles.append(Line2D([], [], color=BAR_COLOUR, marker="o", linestyle="", label="supporting bar"))
     if _has_rocket(result):
-        handles.append(Line2D([], [], color=ROCKET_COLOUR, linewidth=3.5, label="rocket (drawn longer)"))
+        handles.append(Line2D([], [], color=ROCKET_COLOUR, linewidth=3.5, label="rocket (not to scale)"))
         handles.append(Line2D([], [], color=ROCKET_COLOUR, linestyle=":", label="rocket path"))
-    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize="small")
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4), fontsize="small")
 
 
 def _nearest_indices(result: Result, times: Sequence[float] | None, count: int) -> list[int]:
@@ -263,22 +265,22 @@ def deployment_snapshots(result: Result, times: Sequence[float] | None = None, o
     t = result.dataset.time.values
     title = f"Deployment — {result.config.name}"
     if overlay:
-        fig = Figure(figsize=(12, _plot_height(limits, 12) + 1.5), layout="constrained")
+        fig = Figure(figsize=(12, _plot_height(limits, 12) + 1.3), layout="constrained")
         ax = fig.add_subplot()
         for k, index in enumerate(indices):
             strength = 0.35 + 0.65 * (k + 1) / len(indices)
-            x, y = _SystemDrawing(ax, result, index, strength).label_point(index)
+            x, y = _SystemDrawing(ax, result, index, limits, strength).label_point(index)
             ax.annotate(f"{t[index]:.2f} s", (x, y), xytext=(0, 8), textcoords="offset points", ha="center",
                         fontsize="x-small", color=_faded("k", strength))
         _style_system_axes(ax, limits, title)
     else:
         ncols = 2 if len(indices) > 1 else 1
         nrows = -(-len(indices) // ncols)
-        panel_height = _plot_height(limits, 5.3) + 0.45  # the axes box is narrower than its 6 in column
+        panel_height = _plot_height(limits, 6) + 0.5
         fig = Figure(figsize=(6 * ncols, nrows * panel_height + 1.2), layout="constrained")
         axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
         for ax, index in zip(axes, indices):
-            _SystemDrawing(ax, result, index)
+            _SystemDrawing(ax, result, index, limits)
             _style_system_axes(ax, limits, f"t = {t[index]:.2f} s")
             ax.label_outer()
         for ax in axes[len(indices):]:
@@ -304,9 +306,9 @@ def animate(result: Result, path: str | Path, fps: int = 25, max_frames: int = 1
     t = result.dataset.time.values
     frames = np.unique(np.linspace(0, t.size - 1, min(max_frames, t.size)).round().astype(int))
     limits = _system_limits(result, frames)
-    fig = Figure(figsize=(10, _plot_height(limits, 10) + 1.5), layout="constrained")
+    fig = Figure(figsize=(10, _plot_height(limits, 10) + 1.3), layout="constrained")
     ax = fig.add_subplot()
-    drawing = _SystemDrawing(ax, result, int(frames[0]))
+    drawing = _SystemDrawing(ax, result, int(frames[0]), limits)
     clock = ax.text(0.99, 0.97, "", transform=ax.transAxes, ha="right", va="top")
     _style_system_axes(ax, limits, f"Deployment — {result.config.name}")
     _system_legend(fig, result)
