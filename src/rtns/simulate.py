@@ -14,9 +14,10 @@ import numpy as np
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators
 from rtns.core.equations import ROCKET_DOF, Model
-from rtns.core.stepping import align_to_output, highest_frequency, stable_step
+from rtns.core.stepping import align_to_output, highest_rate, stable_step
+from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
-from rtns.system.assembly import System, build_system
+from rtns.system.assembly import System, build_system, ground_stiffness_per_mass
 
 
 class SimulationError(RuntimeError):
@@ -27,25 +28,64 @@ class SimulationError(RuntimeError):
 class StepChoice:
     dt: float
     sample_every: int
-    omega_max: float
+    rate_max: float
     rule: str
 
 
-def make_model(system: System) -> Model:
+def _bridle(config: SystemConfig, system: System) -> tuple[float, float, float]:
+    """(length, stiffness, damping coefficient): c = 2ζ√(k·m) with m the first lumped mass and the rocket's
+    effective mass at its tail in series."""
+    tow = config.rocket.tow if config.rocket else None
+    if tow is None or tow.kind != "bridle":
+        return 0.0, 0.0, 0.0
     r = system.rocket
+    m_tail = 1.0 / (1.0 / r.mass + r.tail_distance**2 / r.inertia)
+    m = 1.0 / (1.0 / m_tail + 1.0 / system.node_mass[0])
+    return tow.length_m, tow.stiffness_N_per_m, 2.0 * tow.damping_ratio * math.sqrt(tow.stiffness_N_per_m * m)
+
+
+def make_model(config: SystemConfig, system: System) -> Model:
+    r = system.rocket
+    env = config.environment
+    aero = config.rocket.aerodynamics if config.rocket else None
+    ground = config.ground
+    rail = config.launch_rail
+    stow = config.stowage
     return Model(
         node_mass=system.node_mass,
+        node_drag_area=system.node_drag_area,
         rest_length=system.rest_length,
         axial_stiffness=system.axial_stiffness,
         law_id=system.law_id,
         law_params=system.law_params,
+        damping_time=system.damping_time,
+        linear_density=system.linear_density,
+        drag_normal_width=system.drag_normal_width,
+        drag_tangential_width=system.drag_tangential_width,
         gravity=float(system.gravity),
+        air_density=float(env.air_density_kg_m3),
+        wind=(float(env.wind_speed_mps), float(env.wind_reference_height_m), float(env.wind_profile_exponent)),
         has_rocket=r is not None,
         rocket_mass=r.mass if r else 1.0,
         rocket_inertia=r.inertia if r else 1.0,
         tail_distance=r.tail_distance if r else 0.0,
+        nose_distance=config.rocket.centroid_to_nose_m if r else 0.0,
+        rocket_aero=(
+            (math.pi * aero.reference_diameter_m**2 / 4, aero.reference_diameter_m, aero.axial_force_coefficient,
+             aero.normal_force_slope_per_rad, aero.centre_of_pressure_behind_centroid_m,
+             aero.pitch_damping_coefficient)
+            if aero else (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        ),
         thrust_times=system.thrust_times,
         thrust_forces=system.thrust_forces,
+        ground=(
+            (1.0, ground_stiffness_per_mass(config), 4.0 * math.pi * ground.contact_frequency_hz * ground.damping_ratio,
+             ground.friction_coefficient, ground.slip_speed_mps)
+            if ground else (0.0, 0.0, 0.0, 0.0, 1.0)
+        ),
+        rail=(rail.length_m, *r.centroid, r.pitch) if rail else (0.0, 0.0, 0.0, 0.0),
+        bridle=_bridle(config, system),
+        mouth=(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N) if stow else (0.0, 0.0, 0.0),
     )
 
 
@@ -62,20 +102,18 @@ def initial_state(system: System) -> np.ndarray:
     return y
 
 
-def choose_step(config: SystemConfig, system: System) -> StepChoice:
+def choose_step(config: SystemConfig, system: System, bridle_stiffness: float = 0.0) -> StepChoice:
     num = config.numerics
-    omega = highest_frequency(
-        system.node_mass, system.node_kind, system.rest_length, system.axial_stiffness, system.rocket
-    )
+    rate = highest_rate(system, bridle_stiffness, ground_stiffness_per_mass(config))
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
-        dt = stable_step(num.integrator, num.safety_factor, omega)
-        rule = f"stable-step rule: {num.safety_factor} x limit / omega_max"
+        dt = stable_step(num.integrator, num.safety_factor, rate)
+        rule = f"stable-step rule: {num.safety_factor} x limit / fastest rate"
         if not math.isfinite(dt):
             dt = num.output_interval_s
     dt, sample_every = align_to_output(min(dt, num.output_interval_s), num.output_interval_s)
-    return StepChoice(dt, sample_every, omega, rule)
+    return StepChoice(dt, sample_every, rate, rule)
 
 
 def _retaining_span(system: System) -> np.ndarray:
@@ -88,13 +126,21 @@ def _retaining_span(system: System) -> np.ndarray:
 def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     """Simulate a validated configuration from t = 0 until landing (by default) or t_end."""
     system = build_system(config)
-    model = make_model(system)
-    step = choose_step(config, system)
+    model = make_model(config, system)
+    step = choose_step(config, system, model.bridle[1])
     num = config.numerics
     y = initial_state(system)
     kind = system.node_kind.copy()
+    peak = np.zeros(system.n_nodes - 1)
+    on_rail = np.array([1 if config.launch_rail else 0], dtype=np.int64)
     release_time = np.full(system.n_nodes, np.nan)
-    release_rule = np.array([config.release.threshold_N, config.release.rail_friction_coefficient])
+    energy = np.zeros(integrators.N_ENERGY)
+    stop_mode = (
+        integrators.STOP_AT_REST if num.until_rest
+        else integrators.STOP_AT_LANDING if num.stop_at_landing else integrators.STOP_AT_T_END
+    )
+    settings = np.array([config.release.threshold_N, config.release.rail_friction_coefficient, num.max_strain,
+                         stop_mode, num.rest_speed_mps])
     track = integrators.new_track()
     retaining = _retaining_span(system)
     tow = system.tow_elements.astype(np.int64)
@@ -103,12 +149,12 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     chunk = step.sample_every * max(1, round(4000 / step.sample_every))
     buffers = _Buffers(chunk // step.sample_every + 2, y.size, system.n_nodes - 1)
     status = np.zeros(4, dtype=np.int64)
+    y0 = y.copy()
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
-            model, y, t0, step.dt, n_steps, step0, integrator, kind, release_rule, release_time,
-            tow, retaining, track, step.sample_every, num.stop_at_landing, num.max_strain,
-            buffers.t, buffers.y, buffers.tension, status,
+            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, on_rail, release_time, energy,
+            tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
         )
 
     run(0, 0, 0.0)  # compile or load the kernels before the clock starts
@@ -135,7 +181,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         raise SimulationError(_blow_up_message(code, int(status[3]), t_stop, system, step))
     if code == integrators.RUNNING:  # reached t_end: keep the final state too
         final = _Buffers(1, y.size, system.n_nodes - 1)
-        integrators.record_sample(model, t_stop, y, kind, 0, final.t, final.y, final.tension)
+        integrators.record_sample(model, t_stop, y, kind, peak, on_rail, 0, final.t, final.y, final.tension)
         samples.append(final.take(1))
     t_out, y_out, tension_out = (np.concatenate(parts) for parts in zip(*samples))
     if t_out.size > 1 and t_out[-1] <= t_out[-2]:  # the landing step may coincide with a sample
@@ -144,12 +190,13 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         integrator=num.integrator,
         dt_s=step.dt,
         step_rule=step.rule,
-        omega_max_rad_s=step.omega_max,
+        rate_max_per_s=step.rate_max,
         steps=done,
         wall_time_s=wall,
-        stopped="landed" if code == integrators.LANDED else "t_end",
+        stopped={integrators.LANDED: "landed", integrators.AT_REST: "at rest"}.get(code, "t_end"),
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
+        energy=energy_account(system, y0, y, peak, energy, integrators.INJECTED, model.bridle[:2]),
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)
 

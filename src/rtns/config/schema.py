@@ -47,10 +47,51 @@ class PaperHysteresisLaw(Strict):
     hysteresis_coefficient: float = Field(gt=0, le=1, description="a in eq. (41): net 0.37, retaining rope 0.23")
 
 
-TensionLaw = Annotated[Union[LinearLaw, PaperHysteresisLaw], Field(discriminator="kind")]
+class MemoryLaw(Strict):
+    """Load-memory law for woven belts and fabric ropes (rtns.physics.tension): a pre-tightening toe on
+    first loading, unloading and reloading below the largest strain reached along a softer power curve."""
+
+    kind: Literal["memory"] = "memory"
+    toe_strain: NonNegative = Field(
+        0.01, description="strain over which the slack weave tightens (slope 0 → EA); nylon webbing ~1 %"
+    )
+    unloading_exponent: float = Field(
+        2.096, gt=1, description="n of T_u = T_peak (ε/ε_peak)^n; ln10/ln3 = 2.096 fits the paper's Figure 6"
+    )
+
+
+TensionLaw = Annotated[Union[LinearLaw, PaperHysteresisLaw, MemoryLaw], Field(discriminator="kind")]
 
 
 # --- rocket and motor ---------------------------------------------------------------------------------------
+
+
+class RocketAerodynamics(Strict):
+    """Rocket aerodynamics relative to the air (rtns.physics.aerodynamics)."""
+
+    reference_diameter_m: Positive = Field(description="body diameter d; reference area S = πd²/4")
+    axial_force_coefficient: NonNegative = Field(description="C_A on S")
+    normal_force_slope_per_rad: NonNegative = Field(description="C_Nα on S, fins and body together")
+    centre_of_pressure_behind_centroid_m: float = Field(description="x_cp; > 0 is statically stable")
+    pitch_damping_coefficient: float = Field(0.0, le=0, description="C_mq of the body beyond the fins' own")
+
+
+class RigidTow(Strict):
+    """The paper's tow point: the first lumped mass held rigidly at the tail (eq. 10)."""
+
+    kind: Literal["rigid"] = "rigid"
+
+
+class BridleTow(Strict):
+    """A swivel on a short strap: a tension-only spring-damper from the tail to the first lumped mass."""
+
+    kind: Literal["bridle"] = "bridle"
+    length_m: Positive
+    stiffness_N_per_m: Positive
+    damping_ratio: NonNegative = Field(description="of the strap's mode with the tow fitting's mass")
+
+
+TowAttachment = Annotated[Union[RigidTow, BridleTow], Field(discriminator="kind")]
 
 
 class Rocket(Strict):
@@ -64,6 +105,9 @@ class Rocket(Strict):
     initial_velocity_x_mps: float = 0.0
     initial_velocity_y_mps: float = 0.0
     initial_pitch_rate_deg_per_s: float = 0.0
+    centroid_to_nose_m: Positive = Field(0.25, description="for ground contact at the nose")
+    aerodynamics: RocketAerodynamics | None = None
+    tow: TowAttachment = Field(default_factory=RigidTow)
 
 
 class NoThrust(Strict):
@@ -107,6 +151,12 @@ class Section(Strict):
     units: int = Field(1, ge=1)
     supporting_bar_mass_kg: NonNegative | None = None
     segment_length_m: Positive | None = Field(None, description="overrides mesh.segment_length_m here")
+    damping_ratio: NonNegative = Field(0.0, description="material damping ratio ζ at the reference frequency")
+    damping_reference_frequency_hz: Positive = 75.0
+    drag_width_m: NonNegative = Field(0.0, description="characteristic width w for line drag")
+    normal_drag_coefficient: NonNegative = Field(0.0, description="C_n on w per unit length")
+    tangential_drag_coefficient: NonNegative = Field(0.0, description="C_t on w per unit length")
+    supporting_bar_drag_area_m2: NonNegative = Field(0.0, description="C_d·A of each supporting bar")
 
     @property
     def axial_stiffness_N(self) -> float:
@@ -173,6 +223,37 @@ class Chain(Strict):
 
 class Environment(Strict):
     gravity_mps2: NonNegative = 9.80665
+    air_density_kg_m3: NonNegative = Field(0.0, description="0: no aerodynamics (the paper)")
+    wind_speed_mps: float = Field(0.0, description="horizontal, + along the launch direction")
+    wind_reference_height_m: Positive = 10.0
+    wind_profile_exponent: NonNegative = Field(0.0, description="u = u_ref (y/y_ref)^α; 0: constant")
+
+
+class Ground(Strict):
+    """Ground contact at y = 0 for every node and the rocket (rtns.physics.ground)."""
+
+    contact_frequency_hz: Positive = 30.0
+    damping_ratio: NonNegative = 0.7
+    friction_coefficient: NonNegative = 0.5
+    slip_speed_mps: Positive = 0.05
+
+
+class LaunchRail(Strict):
+    """The rocket slides along its launch direction, pitch fixed, for this length."""
+
+    length_m: Positive
+
+
+class Stowage(Strict):
+    """Sections stowed in the container and paid out through its mouth (rtns.core.equations): a stowed node
+    enters the line at the mouth, at the line's speed, once the free part reaches it; until then the line
+    leaving the mouth is held back by the holding force plus λ·v² (the momentum given to the paid-out
+    material)."""
+
+    sections: list[Name] = Field(min_length=1)
+    mouth_x_m: float
+    mouth_y_m: float
+    holding_force_N: NonNegative = 0.0
 
 
 class Mesh(Strict):
@@ -202,13 +283,15 @@ class Numerics(Strict):
     t_end_s: Positive = 10.0
     output_interval_s: Positive = 1e-3
     stop_at_landing: bool = True
+    until_rest: bool = Field(False, description="go on after landing until every node is still")
+    rest_speed_mps: Positive = Field(0.05, description="'still': no node faster than this")
     max_strain: Positive = Field(1.0, description="a strain above this is a numerical blow-up, not physics")
 
 
 class SystemConfig(Strict):
     name: str = "unnamed"
     description: str = ""
-    model: Literal["paper"] = "paper"
+    model: Literal["paper", "full"] = "paper"
     rocket: Rocket | None = None
     thrust: Thrust = Field(default_factory=NoThrust)
     environment: Environment = Field(default_factory=Environment)
@@ -219,6 +302,9 @@ class SystemConfig(Strict):
     container: Container | None = None
     fixing_point: FixingPoint | None = None
     chain: Chain | None = None
+    ground: Ground | None = None
+    launch_rail: LaunchRail | None = None
+    stowage: Stowage | None = None
 
     @model_validator(mode="after")
     def _layout(self) -> "SystemConfig":
@@ -242,6 +328,42 @@ class SystemConfig(Strict):
             raise ValueError("container: sections with supporting bars need a [container] to hang them in")
         if self.rocket.centroid_y_m <= 0:
             raise ValueError("rocket.centroid_y_m: the rocket must start above the ground (y > 0)")
+        if self.launch_rail is not None:
+            reach = sum(s.total_length_m for s in self.sections)
+            if self.launch_rail.length_m >= reach:
+                raise ValueError(
+                    f"launch_rail.length_m: {self.launch_rail.length_m} m is not shorter than the whole towed "
+                    f"line ({reach:.3g} m): the rocket would never leave the rail"
+                )
+        if self.stowage is not None:
+            stowed = self.stowage.sections
+            if stowed != names[: len(stowed)]:
+                raise ValueError(
+                    f"stowage.sections: must be the first sections in order from the rocket, got {stowed} "
+                    f"(sections: {names})"
+                )
+            if any(self.section(n).supporting_bar_mass_kg is not None for n in stowed):
+                raise ValueError("stowage.sections: sections with supporting bars hang on rails, not stowed")
+        return self
+
+    @model_validator(mode="after")
+    def _paper_model_is_the_papers(self) -> "SystemConfig":
+        """model = "paper" is the paper's model exactly: none of the physics it lacks may be switched on."""
+        if self.model != "paper":
+            return self
+        extras = []
+        if self.environment.air_density_kg_m3 > 0:
+            extras.append("environment.air_density_kg_m3 > 0 (aerodynamics)")
+        for key in ("ground", "launch_rail", "stowage"):
+            if getattr(self, key) is not None:
+                extras.append(key)
+        if self.rocket is not None and (self.rocket.aerodynamics is not None or self.rocket.tow.kind != "rigid"):
+            extras.append("rocket.aerodynamics or a bridle tow")
+        for i, s in enumerate(self.sections or []):
+            if s.tension_law.kind == "memory" or s.damping_ratio > 0:
+                extras.append(f"sections.{i}: memory law or damping")
+        if extras:
+            raise ValueError(f"model = 'paper' has none of: {'; '.join(extras)}. Set model = 'full' to use them")
         return self
 
     def section(self, name: str) -> Section:

@@ -7,8 +7,14 @@ but its position always follows from the rocket, eq. 10). Plain float arrays onl
 The rocket block (eq. 35, with the sign of the last term corrected, see MODEL_NOTES.md):
     (Cqiᵀ M_d Cqi + M_i) q̈_i = F_i + Cqiᵀ (F_d − M_d β)
 with q_i = (θ0, x0, y0), Cqi = [[l0 sin θ0, 1, 0], [−l0 cos θ0, 0, 1]], β = θ̇0² l0 [cos θ0, sin θ0] (eq. 27),
-F_d the force on P (tension of element 1 plus its weight) and F_i = (M0, thrust + weight of the rocket).
+F_d the force on P (tension of element 1 plus its weight) and F_i = (M0, thrust + weight of the rocket + the
+aerodynamic and ground forces on it). With a bridle the first lumped mass is free, M_d = 0 and F_d is the
+strap's pull on the tail. On the launch rail the rocket keeps its pitch and moves along the rail only.
 Every other node is diagonal: ẍ = F / m.
+
+Stowed nodes wait at the container mouth. The element from the last free node to the first stowed one pays
+the line out: it holds the free node back by the holding force plus λ·v_p² (v_p: speed away from the
+mouth), the momentum flux into the paid-out material (rtns.core.integrators releases the stowed node).
 """
 
 from __future__ import annotations
@@ -18,46 +24,67 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from rtns.core.kinds import ATTACHED, FREE
+from rtns.core.kinds import ATTACHED, FREE, STOWED
+from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
+from rtns.physics.ground import ground_force
 from rtns.physics.tension import tension
 from rtns.physics.thrust import thrust_at
 
 ROCKET_DOF = 3
+
+# power terms written by `derivatives`, integrated by the integrator into the energy account (W)
+(P_THRUST, P_ELASTIC, P_DAMPING, P_AERO, P_GROUND, P_PAYOUT) = range(6)
+N_POWER = 6
+POWER_NAMES = ("thrust", "element", "damping", "aerodynamics", "ground", "payout")
 
 # Constant model data for the kernels; arrays are read-only by convention.
 Model = namedtuple(
     "Model",
     [
         "node_mass",  # (n,) kg
+        "node_drag_area",  # (n,) m²: C_d·A of a point (supporting bar)
         "rest_length",  # (n-1,) m
         "axial_stiffness",  # (n-1,) N: EA
         "law_id",  # (n-1,) int
         "law_params",  # (n-1, k)
+        "damping_time",  # (n-1,) s: β of T_d = β·EA·dε/dt
+        "linear_density",  # (n-1,) kg/m, for the payout's λ·v²
+        "drag_normal_width",  # (n-1,) m: C_n·w
+        "drag_tangential_width",  # (n-1,) m: C_t·w
         "gravity",  # m/s²
+        "air_density",  # kg/m³
+        "wind",  # (speed, reference height, exponent)
         "has_rocket",  # bool
         "rocket_mass",  # kg
         "rocket_inertia",  # kg m²
         "tail_distance",  # l0, m
+        "nose_distance",  # m
+        "rocket_aero",  # (S, d, C_A, C_Nα, x_cp, C_mq); S = 0: none
         "thrust_times",  # s
         "thrust_forces",  # N
+        "ground",  # (on, ω², 2ζω, μ, v_reg)
+        "rail",  # (length, x0, y0, θ0); length 0: none
+        "bridle",  # (length, stiffness, damping coefficient); length 0: rigid tow
+        "mouth",  # (x, y, holding force)
     ],
 )
 
 
-@njit(cache=True, error_model="numpy")
-def tow_point(q, qd, l0, pos, vel):
-    """P = C − l0·n(θ0) and its velocity (eq. 10), written into node 0."""
+@njit(cache=True)
+def tail_point(q, qd, l0):
+    """P = C − l0·n(θ0) and its velocity (eq. 10)."""
     c, s = np.cos(q[0]), np.sin(q[0])
-    pos[0, 0] = q[1] - l0 * c
-    pos[0, 1] = q[2] - l0 * s
-    vel[0, 0] = qd[1] + l0 * s * qd[0]
-    vel[0, 1] = qd[2] - l0 * c * qd[0]
+    return q[1] - l0 * c, q[2] - l0 * s, qd[1] + l0 * s * qd[0], qd[2] - l0 * c * qd[0]
 
 
-@njit(cache=True, error_model="numpy")
-def element_forces(model, pos, vel, node_force, element_tension, element_strain):
-    """Tension of every element (eq. 40) added to its two nodes, plus each node's weight (eq. 42)."""
+@njit(cache=True)
+def element_forces(model, pos, vel, kind, peak, node_force, element_tension, element_strain, power):
+    """Tension, damping, payout and line drag of every element added to its nodes, then each node's weight,
+    bar drag and ground contact (eqs. 40, 42)."""
     n = pos.shape[0]
+    half_rho = 0.5 * model.air_density
+    speed, href, alpha = model.wind
+    ground_on, g_k, g_c, g_mu, g_slip = model.ground
     for i in range(n):
         node_force[i, 0] = 0.0
         node_force[i, 1] = -model.node_mass[i] * model.gravity
@@ -68,37 +95,117 @@ def element_forces(model, pos, vel, node_force, element_tension, element_strain)
         l0 = model.rest_length[e]
         strain = (length - l0) / l0
         element_strain[e] = strain
-        if length <= 0.0:
+        if length <= 1e-9 * l0:  # folded onto itself (stowed): no direction, no force
             element_tension[e] = 0.0
             continue
         ux, uy = dx / length, dy / length
-        rate = ((vel[e + 1, 0] - vel[e, 0]) * ux + (vel[e + 1, 1] - vel[e, 1]) * uy) / l0
+        dvx, dvy = vel[e + 1, 0] - vel[e, 0], vel[e + 1, 1] - vel[e, 1]
+        ldot = dvx * ux + dvy * uy
         row = model.law_params
         params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
-        t = tension(model.law_id[e], params, model.axial_stiffness[e], strain, rate)
+        ea = model.axial_stiffness[e]
+        t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
+        t = t_el
+        if strain > 0.0:
+            t = max(0.0, t_el + model.damping_time[e] * ea * ldot / l0)
+        power[P_ELASTIC] += t_el * ldot
+        power[P_DAMPING] -= (t - t_el) * ldot
+        if kind[e + 1] == STOWED and kind[e] != STOWED:
+            # payout through the mouth: λ·v_p² + holding force, on the free node only
+            # the stowed node is at rest, so dl/dt is the free node's speed away from the mouth
+            t_pay = model.mouth[2] + model.linear_density[e] * max(ldot, 0.0) ** 2
+            t += t_pay
+            power[P_PAYOUT] -= t_pay * ldot
         element_tension[e] = t
         node_force[e, 0] += t * ux
         node_force[e, 1] += t * uy
         node_force[e + 1, 0] -= t * ux
         node_force[e + 1, 1] -= t * uy
+        if half_rho > 0.0:
+            mvx, mvy = 0.5 * (vel[e, 0] + vel[e + 1, 0]), 0.5 * (vel[e, 1] + vel[e + 1, 1])
+            rvx = mvx - wind_at(0.5 * (pos[e, 1] + pos[e + 1, 1]), speed, href, alpha)
+            fx, fy = line_drag(ux, uy, length, rvx, mvy, half_rho, model.drag_normal_width[e],
+                               model.drag_tangential_width[e])
+            node_force[e, 0] += 0.5 * fx
+            node_force[e, 1] += 0.5 * fy
+            node_force[e + 1, 0] += 0.5 * fx
+            node_force[e + 1, 1] += 0.5 * fy
+            power[P_AERO] += fx * mvx + fy * mvy
+    for i in range(n):
+        if kind[i] != FREE:
+            continue
+        if half_rho > 0.0 and model.node_drag_area[i] > 0.0:
+            rvx = vel[i, 0] - wind_at(pos[i, 1], speed, href, alpha)
+            fx, fy = quadratic_drag(half_rho * model.node_drag_area[i], rvx, vel[i, 1])
+            node_force[i, 0] += fx
+            node_force[i, 1] += fy
+            power[P_AERO] += fx * vel[i, 0] + fy * vel[i, 1]
+        if ground_on > 0.0 and pos[i, 1] < 0.0:
+            fx, fy = ground_force(pos[i, 1], vel[i, 0], vel[i, 1], model.node_mass[i], g_k, g_c, g_mu, g_slip)
+            node_force[i, 0] += fx
+            node_force[i, 1] += fy
+            power[P_GROUND] += fx * vel[i, 0] + fy * vel[i, 1]
 
 
-@njit(cache=True, error_model="numpy")
-def rocket_accelerations(model, t, q, qd, force_on_tail, out):
-    """Solve the 3×3 rocket block of eq. (35) for (θ̈0, ẍ0, ÿ0)."""
+@njit(cache=True)
+def rocket_loads(model, t, q, qd, power):
+    """Forces on the rocket other than the tow: thrust (eq. 36), weight, aerodynamics, ground contact at the
+    nose and the tail. Returns (fx, fy, moment about the centroid)."""
+    theta, omega = q[0], qd[0]
+    c, s = np.cos(theta), np.sin(theta)
+    thrust = thrust_at(t, model.thrust_times, model.thrust_forces)
+    fx = thrust * c
+    fy = thrust * s - model.rocket_mass * model.gravity
+    moment = 0.0
+    power[P_THRUST] += thrust * (qd[1] * c + qd[2] * s)
+    area, diameter, c_axial, c_normal, x_cp, c_mq = model.rocket_aero
+    if area > 0.0 and model.air_density > 0.0:
+        speed, href, alpha = model.wind
+        ax, ay, am = rocket_aerodynamics(theta, omega, qd[1], qd[2], wind_at(q[2], speed, href, alpha),
+                                         0.5 * model.air_density, area, diameter, c_axial, c_normal, x_cp, c_mq)
+        fx += ax
+        fy += ay
+        moment += am
+        power[P_AERO] += ax * qd[1] + ay * qd[2] + am * omega
+    ground_on, g_k, g_c, g_mu, g_slip = model.ground
+    if ground_on > 0.0:
+        for arm in (model.nose_distance, -model.tail_distance):
+            py = q[2] + arm * s
+            if py < 0.0:
+                vx, vy = qd[1] - arm * s * omega, qd[2] + arm * c * omega
+                gx, gy = ground_force(py, vx, vy, 0.5 * model.rocket_mass, g_k, g_c, g_mu, g_slip)
+                fx += gx
+                fy += gy
+                moment += arm * c * gy - arm * s * gx
+                power[P_GROUND] += gx * vx + gy * vy
+    return fx, fy, moment
+
+
+@njit(cache=True)
+def rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail, out):
+    """Solve the 3×3 rocket block of eq. (35) for (θ̈0, ẍ0, ÿ0); on the rail, the motion along it."""
     theta, omega = q[0], qd[0]
     c, s = np.cos(theta), np.sin(theta)
     l0 = model.tail_distance
-    md = model.node_mass[0]
     m0 = model.rocket_mass
-    thrust = thrust_at(t, model.thrust_times, model.thrust_forces)
     # F_d − M_d β
-    fdx = force_on_tail[0] - md * omega * omega * l0 * c
-    fdy = force_on_tail[1] - md * omega * omega * l0 * s
-    # right-hand side F_i + Cqiᵀ (F_d − M_d β); the wire rope's moment enters only through Cqiᵀ (M0 = 0)
-    b0 = l0 * s * fdx - l0 * c * fdy
-    b1 = thrust * c + fdx
-    b2 = thrust * s - m0 * model.gravity + fdy
+    fdx = tail_fx - md * omega * omega * l0 * c
+    fdy = tail_fy - md * omega * omega * l0 * s
+    if on_rail:
+        # pitch held, motion along the rail only; the rail stops the rocket sliding back off its start
+        rc, rs = np.cos(model.rail[3]), np.sin(model.rail[3])
+        along = ((fx + fdx) * rc + (fy + fdy) * rs) / (m0 + md)
+        travelled = (q[1] - model.rail[1]) * rc + (q[2] - model.rail[2]) * rs
+        if travelled <= 0.0 and along < 0.0 and qd[1] * rc + qd[2] * rs <= 0.0:
+            along = 0.0
+        out[0] = 0.0
+        out[1] = along * rc
+        out[2] = along * rs
+        return
+    # right-hand side F_i + Cqiᵀ (F_d − M_d β); the tow's moment enters through Cqiᵀ
+    b0 = moment + l0 * s * fdx - l0 * c * fdy
+    b1 = fx + fdx
+    b2 = fy + fdy
     # mass matrix Cqiᵀ M_d Cqi + M_i
     a00 = model.rocket_inertia + md * l0 * l0
     a01 = md * l0 * s
@@ -111,27 +218,56 @@ def rocket_accelerations(model, t, q, qd, force_on_tail, out):
     out[2] = (b2 - a02 * alpha) / a11
 
 
-@njit(cache=True, error_model="numpy")
-def derivatives(model, t, y, kind, dy, pos, vel, node_force, element_tension, element_strain):
-    """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions) on the way."""
+@njit(cache=True)
+def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
+    """Tension-only spring-damper strap from the tail to node 0; returns its pull on the tail (fx, fy)."""
+    length0, stiffness, damping = model.bridle
+    dx, dy = pos[0, 0] - tail_x, pos[0, 1] - tail_y
+    length = np.sqrt(dx * dx + dy * dy)
+    if length <= length0:
+        return 0.0, 0.0
+    ux, uy = dx / length, dy / length
+    ldot = (vel[0, 0] - tail_vx) * ux + (vel[0, 1] - tail_vy) * uy
+    t_el = stiffness * (length - length0)
+    t = max(0.0, t_el + damping * ldot)
+    power[P_ELASTIC] += t_el * ldot
+    power[P_DAMPING] -= (t - t_el) * ldot
+    return t * ux, t * uy
+
+
+@njit(cache=True)
+def derivatives(model, t, y, kind, peak, on_rail, dy, pos, vel, node_force, tension_out, strain_out, power):
+    """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions, powers)."""
     ndof = y.size // 2
     n = pos.shape[0]
     q = y[:ndof]
     qd = y[ndof:]
+    for k in range(power.size):
+        power[k] = 0.0
     for i in range(n):
         pos[i, 0] = q[ROCKET_DOF + 2 * i]
         pos[i, 1] = q[ROCKET_DOF + 2 * i + 1]
         vel[i, 0] = qd[ROCKET_DOF + 2 * i]
         vel[i, 1] = qd[ROCKET_DOF + 2 * i + 1]
     if model.has_rocket:
-        tow_point(q, qd, model.tail_distance, pos, vel)
-    element_forces(model, pos, vel, node_force, element_tension, element_strain)
+        tx, ty, tvx, tvy = tail_point(q, qd, model.tail_distance)
+        if kind[0] == ATTACHED:
+            pos[0, 0], pos[0, 1], vel[0, 0], vel[0, 1] = tx, ty, tvx, tvy
+    element_forces(model, pos, vel, kind, peak, node_force, tension_out, strain_out, power)
     for k in range(ndof):
         dy[k] = qd[k]
         dy[ndof + k] = 0.0
     if model.has_rocket:
+        fx, fy, moment = rocket_loads(model, t, q, qd, power)
+        if kind[0] == ATTACHED:
+            tail_fx, tail_fy, md = node_force[0, 0], node_force[0, 1], model.node_mass[0]
+        else:
+            tail_fx, tail_fy = bridle_pull(model, tx, ty, tvx, tvy, pos, vel, power)
+            node_force[0, 0] -= tail_fx
+            node_force[0, 1] -= tail_fy
+            md = 0.0
         acc = np.empty(3)
-        rocket_accelerations(model, t, q, qd, node_force[0], acc)
+        rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail[0] != 0, acc)
         for k in range(ROCKET_DOF):
             dy[ndof + k] = acc[k]
     else:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rtns.core.equations import ROCKET_DOF, derivatives, tow_point
-from rtns.core.kinds import ATTACHED, FREE, HELD
+from rtns.core.equations import N_POWER, ROCKET_DOF, derivatives, tail_point
+from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 
 RK4 = 0
 SYMPLECTIC_EULER = 1
@@ -23,15 +23,26 @@ RUNNING = 0
 LANDED = 1
 NON_FINITE = 2
 RUNAWAY_STRAIN = 3
+AT_REST = 4
+
+# what ends a run besides t_end (settings[STOP_MODE])
+STOP_AT_T_END, STOP_AT_LANDING, STOP_AT_REST = 0, 1, 2
+# the `settings` array
+(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED) = range(5)
+# the `energy` array: integrated power terms (equations.POWER_NAMES), then the kinetic and potential energy
+# given to stowed nodes as they enter the line
+INJECTED = N_POWER
+N_ENERGY = N_POWER + 1
 
 # running extremes and event times, one float each in the `track` array
 TRACK_FIELDS = (
     "max_speed", "max_speed_time", "max_vx", "max_vx_time", "max_vy", "max_vy_time",
     "max_tow_tension", "max_tow_tension_time", "apex", "apex_time", "apex_x",
     "retaining_taut_time", "landing_time", "landing_x", "previous_t", "previous_x", "previous_y",
+    "rail_exit_time", "rest_time",
 )
 (MAX_SPEED, MAX_SPEED_T, MAX_VX, MAX_VX_T, MAX_VY, MAX_VY_T, MAX_TOW, MAX_TOW_T, APEX, APEX_T, APEX_X,
- TAUT_T, LAND_T, LAND_X, PREV_T, PREV_X, PREV_Y) = range(len(TRACK_FIELDS))
+ TAUT_T, LAND_T, LAND_X, PREV_T, PREV_X, PREV_Y, RAIL_T, REST_T) = range(len(TRACK_FIELDS))
 
 
 def new_track() -> np.ndarray:
@@ -44,13 +55,39 @@ def new_track() -> np.ndarray:
 def project_tow_point(model, y):
     """Put the attached node 0 back onto the rocket's tail (eq. 10) after a step."""
     ndof = y.size // 2
-    pos = np.empty((1, 2))
-    vel = np.empty((1, 2))
-    tow_point(y[:ndof], y[ndof:], model.tail_distance, pos, vel)
-    y[ROCKET_DOF] = pos[0, 0]
-    y[ROCKET_DOF + 1] = pos[0, 1]
-    y[ndof + ROCKET_DOF] = vel[0, 0]
-    y[ndof + ROCKET_DOF + 1] = vel[0, 1]
+    x, yy, vx, vy = tail_point(y[:ndof], y[ndof:], model.tail_distance)
+    y[ROCKET_DOF], y[ROCKET_DOF + 1] = x, yy
+    y[ndof + ROCKET_DOF], y[ndof + ROCKET_DOF + 1] = vx, vy
+
+
+@njit(cache=True)
+def pay_out(model, t, y, kind, release_time, energy):
+    """Release the first stowed node once the free line reaches it: it enters at the rest length from the
+    last free node, moving with the line's speed away from the mouth. Returns True if any entered."""
+    ndof = y.size // 2
+    entered = False
+    for e in range(kind.size - 1):
+        if kind[e + 1] != STOWED or kind[e] == STOWED:
+            continue
+        a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
+        wx, wy = y[a] - y[b], y[a + 1] - y[b + 1]
+        d = np.sqrt(wx * wx + wy * wy)
+        l0 = model.rest_length[e]
+        if d < l0:
+            continue
+        wx, wy = wx / d, wy / d
+        speed = max(0.0, y[ndof + a] * wx + y[ndof + a + 1] * wy)
+        mouth_y = y[b + 1]
+        y[b] = y[a] - l0 * wx
+        y[b + 1] = y[a + 1] - l0 * wy
+        y[ndof + b] = speed * wx
+        y[ndof + b + 1] = speed * wy
+        m = model.node_mass[e + 1]
+        energy[INJECTED] += 0.5 * m * speed * speed + m * model.gravity * (y[b + 1] - mouth_y)
+        kind[e + 1] = FREE
+        release_time[e + 1] = t
+        entered = True
+    return entered
 
 
 @njit(cache=True)
@@ -124,28 +161,50 @@ def _track_step(model, t, y, element_tension, tow_elements, retaining, track):
 
 
 @njit(cache=True)
-def record_sample(model, t, y, kind, index, out_t, out_y, out_tension):
+def record_sample(model, t, y, kind, peak, on_rail, index, out_t, out_y, out_tension):
     """Write the state y(t) and its element tensions into row ``index`` of the output arrays."""
     n = model.node_mass.size
-    dy = np.empty_like(y)
     tension = np.empty(n - 1)
-    derivatives(model, t, y, kind, dy, np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), tension,
-                np.empty(n - 1))
+    derivatives(model, t, y, kind, peak, on_rail, np.empty_like(y), np.empty((n, 2)), np.empty((n, 2)),
+                np.empty((n, 2)), tension, np.empty(n - 1), np.empty(N_POWER))
     out_t[index] = t
     out_y[index, :] = y
     out_tension[index, :] = tension
 
 
 @njit(cache=True)
+def _at_rest(y, kind, rest_speed):
+    ndof = y.size // 2
+    if np.hypot(y[ndof + 1], y[ndof + 2]) > rest_speed:
+        return False
+    for i in range(kind.size):
+        j = ndof + ROCKET_DOF + 2 * i
+        if np.hypot(y[j], y[j + 1]) > rest_speed:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _on_rail_check(model, t, y, on_rail, track):
+    """The rocket leaves the rail for good once its centroid has travelled the rail's length along it."""
+    length, x0, y0, angle = model.rail
+    travelled = (y[1] - x0) * np.cos(angle) + (y[2] - y0) * np.sin(angle)
+    if travelled >= length:
+        on_rail[0] = 0
+        track[RAIL_T] = t
+
+
+@njit(cache=True)
 def advance(
-    model, y, t0, dt, n_steps, step0, integrator, kind, release_rule, release_time,
-    tow_elements, retaining, track, sample_every, stop_at_landing, max_strain,
-    out_t, out_y, out_tension, status,
+    model, y, t0, dt, n_steps, step0, integrator, kind, peak, on_rail, release_time, energy,
+    tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status,
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
-    Sample the state at every step index (counted from step0) divisible by sample_every into out_*;
-    status receives [code, steps taken, samples written, index of the offending node/element].
+    Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the release of held bars
+    (Section 3.3.2), payout of stowed nodes, the rail, running extremes, landing and rest; then one step.
+    Samples every step index (counted from step0) divisible by sample_every into out_*; status receives
+    [code, steps taken, samples written, index of the offending node/element].
     """
     n = model.node_mass.size
     pos = np.empty((n, 2))
@@ -153,52 +212,75 @@ def advance(
     node_force = np.empty((n, 2))
     tension = np.empty(n - 1)
     strain = np.empty(n - 1)
+    power = np.empty((4, N_POWER))
     k1 = np.empty_like(y)
     k2 = np.empty_like(y)
     k3 = np.empty_like(y)
     k4 = np.empty_like(y)
     stage = np.empty_like(y)
     ndof = y.size // 2
+    stop_mode = int(settings[STOP_MODE])
     n_out = 0
     status[0] = RUNNING
     for k in range(n_steps):
         t = t0 + k * dt
-        derivatives(model, t, y, kind, k1, pos, vel, node_force, tension, strain)
+        derivatives(model, t, y, kind, peak, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
         bad = _first_non_finite_node(y)
         if bad != -2:
             status[0], status[1], status[2], status[3] = NON_FINITE, k, n_out, bad
             return
         for e in range(n - 1):
-            if strain[e] > max_strain:
+            if strain[e] > settings[MAX_STRAIN]:
                 status[0], status[1], status[2], status[3] = RUNAWAY_STRAIN, k, n_out, e
                 return
-        if release_held_nodes(t, kind, node_force, release_rule[0], release_rule[1], release_time):
-            derivatives(model, t, y, kind, k1, pos, vel, node_force, tension, strain)
+            peak[e] = max(peak[e], strain[e])
+        changed = release_held_nodes(
+            t, kind, node_force, settings[RELEASE_THRESHOLD], settings[RELEASE_FRICTION], release_time
+        )
+        if pay_out(model, t, y, kind, release_time, energy):
+            changed = True
+        if on_rail[0] != 0:
+            _on_rail_check(model, t, y, on_rail, track)
+            changed = changed or on_rail[0] == 0
+        if changed:
+            derivatives(model, t, y, kind, peak, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
         landed = _track_step(model, t, y, tension, tow_elements, retaining, track)
-        if (step0 + k) % sample_every == 0 or (landed and stop_at_landing):
+        stop = (landed and stop_mode == STOP_AT_LANDING) or (
+            stop_mode == STOP_AT_REST and not np.isnan(track[LAND_T]) and _at_rest(y, kind, settings[REST_SPEED])
+        )
+        if (step0 + k) % sample_every == 0 or stop:
             out_t[n_out] = t
             out_y[n_out, :] = y
             out_tension[n_out, :] = tension
             n_out += 1
-        if landed and stop_at_landing:
-            status[0], status[1], status[2], status[3] = LANDED, k, n_out, 0
+        if stop:
+            if stop_mode == STOP_AT_REST:
+                track[REST_T] = t
+            status[0], status[1], status[2], status[3] = LANDED if landed else AT_REST, k, n_out, 0
             return
         if integrator == RK4:
             for j in range(y.size):
                 stage[j] = y[j] + 0.5 * dt * k1[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, k2, pos, vel, node_force, tension, strain)
+            derivatives(model, t + 0.5 * dt, stage, kind, peak, on_rail, k2, pos, vel, node_force, tension, strain,
+                        power[1])
             for j in range(y.size):
                 stage[j] = y[j] + 0.5 * dt * k2[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, k3, pos, vel, node_force, tension, strain)
+            derivatives(model, t + 0.5 * dt, stage, kind, peak, on_rail, k3, pos, vel, node_force, tension, strain,
+                        power[2])
             for j in range(y.size):
                 stage[j] = y[j] + dt * k3[j]
-            derivatives(model, t + dt, stage, kind, k4, pos, vel, node_force, tension, strain)
+            derivatives(model, t + dt, stage, kind, peak, on_rail, k4, pos, vel, node_force, tension, strain,
+                        power[3])
             for j in range(y.size):
                 y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            for j in range(N_POWER):
+                energy[j] += dt / 6.0 * (power[0, j] + 2.0 * power[1, j] + 2.0 * power[2, j] + power[3, j])
         else:
             for j in range(ndof):
                 y[ndof + j] += dt * k1[ndof + j]
                 y[j] += dt * y[ndof + j]
+            for j in range(N_POWER):
+                energy[j] += dt * power[0, j]
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0

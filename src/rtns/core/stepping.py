@@ -2,14 +2,17 @@
 
 The chain's highest angular frequency is bounded by Gershgorin's theorem on M⁻¹K: for every moving node i,
 
-    ω_max² ≤ max_i 2·Σ_e k_e / m_i,     k_e = EA_e / l0_e over the elements e at node i,
+    ω_i² = 2·Σ_e k_e / m_i + ω_g²,     k_e = EA_e / l0_e over the elements e at node i (and a bridle),
 
-(tension-only elements are at most this stiff along the line, and their transverse stiffness T/l is far
-smaller). The attached tow point moves with the rocket, so its mass there is M_d plus the rocket's effective
-mass at the tail across the axis, 1 / (1/m0 + l0²/J0). An explicit integrator is stable for ω·dt below its
-limit on the imaginary axis (classical RK4: 2√2 ≈ 2.83; symplectic Euler: 2); the step is
+(tension-only elements are at most this stiff along the line, their transverse stiffness T/l is far
+smaller, and ω_g is the ground contact's frequency). The attached tow point moves with the rocket, so its
+mass there is M_d plus the rocket's effective mass at the tail across the axis, 1 / (1/m0 + l0²/J0).
+Stiffness-proportional material damping (β) gives the mode the damping ratio ζ_i = β·ω_i/2; an overdamped
+mode's fast root is ω_i·(ζ_i + √(ζ_i² − 1)). With r_max the largest of these rates, an explicit integrator is
+stable for r·dt below its limit (classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78;
+symplectic Euler: 2); the step is
 
-    dt = safety_factor · limit / ω_max        (safety_factor 0.5 by default)
+    dt = safety_factor · limit / r_max        (safety_factor 0.5 by default)
 
 and then shortened so that the output interval is a whole number of steps.
 """
@@ -20,30 +23,38 @@ import math
 
 import numpy as np
 
-from rtns.core.kinds import ATTACHED, FREE, HELD
+from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 
-STABILITY_LIMIT = {"rk4": 2.0 * math.sqrt(2.0), "symplectic_euler": 2.0}
+STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0}
 
 
-def highest_frequency(node_mass, node_kind, rest_length, axial_stiffness, rocket=None) -> float:
-    """Gershgorin bound on the chain's highest angular frequency (rad/s)."""
-    k = axial_stiffness / rest_length
-    node_stiffness = np.zeros(node_mass.size)
+def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0) -> float:
+    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s)."""
+    k = system.axial_stiffness / system.rest_length
+    node_stiffness = np.zeros(system.n_nodes)
     node_stiffness[:-1] += k
     node_stiffness[1:] += k
-    mass = node_mass.astype(float).copy()
-    if rocket is not None and node_kind[0] == ATTACHED:
+    node_stiffness[0] += bridle_stiffness
+    beta = np.zeros(system.n_nodes)
+    beta[:-1] = system.damping_time
+    beta[1:] = np.maximum(beta[1:], system.damping_time)
+    mass = system.node_mass.astype(float).copy()
+    rocket = system.rocket
+    if rocket is not None and system.node_kind[0] == ATTACHED:
         mass[0] += 1.0 / (1.0 / rocket.mass + rocket.tail_distance**2 / rocket.inertia)
-    moving = np.isin(node_kind, (FREE, HELD, ATTACHED)) & (mass > 0)
+    moving = np.isin(system.node_kind, (FREE, HELD, ATTACHED, STOWED)) & (mass > 0)
     if not np.any(moving):
         return 0.0
-    return float(np.sqrt(np.max(2.0 * node_stiffness[moving] / mass[moving])))
+    omega = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2)
+    zeta = 0.5 * beta[moving] * omega
+    rate = np.where(zeta > 1.0, omega * (zeta + np.sqrt(np.maximum(zeta**2 - 1.0, 0.0))), omega)
+    return float(rate.max())
 
 
-def stable_step(integrator: str, safety_factor: float, omega_max: float) -> float:
-    if omega_max <= 0.0:
+def stable_step(integrator: str, safety_factor: float, rate_max: float) -> float:
+    if rate_max <= 0.0:
         return math.inf
-    return safety_factor * STABILITY_LIMIT[integrator] / omega_max
+    return safety_factor * STABILITY_LIMIT[integrator] / rate_max
 
 
 def align_to_output(dt: float, output_interval: float) -> tuple[float, int]:

@@ -1,8 +1,26 @@
-"""Tension laws of the force elements, eqs. (39)–(41).
+"""Tension laws of the force elements, eqs. (39)–(41), and a law with load memory.
 
 One interface for every law: the configuration's law becomes an integer id and a row of parameters
-(:func:`law_arrays`), and the kernel :func:`tension` maps (strain, strain rate, peak strain) to a tension.
-A new law adds an id, its parameter row and one branch in :func:`tension`.
+(:func:`law_arrays`); the kernel :func:`tension` maps (strain, strain rate, peak strain) to the elastic
+tension and :func:`stored_energy` gives the energy the element would return on unloading. A new law adds an
+id, its parameter row and one branch in each.
+
+Laws:
+
+* ``LINEAR`` (eq. 39): T = EA·ε for ε > 0, else 0.
+* ``PAPER_HYSTERESIS`` (eq. 41, exactly as printed): EA·ε while stretching, a·EA·ε while contracting
+  (dl/dt < 0). Discontinuous in time: at rest, round-off flips the branch.
+* ``MEMORY``: continuous in strain, no dependence on the sign of dl/dt. A backbone with a pre-tightening toe,
+      T_b(ε) = EA·ε²/(2ε_t)  for ε < ε_t,   EA·(ε − ε_t/2) beyond
+  (slope rising smoothly from 0 to EA over the toe strain ε_t), followed on first loading; below the largest
+  strain ε_p reached so far, unloading and reloading follow the softer curve
+      T_u(ε) = T_b(ε_p)·(ε/ε_p)^n,
+  rejoining the backbone at ε_p. n = ln 10 / ln 3 ≈ 2.1 puts the stress at 1/10 of the peak at 1/3 of the peak
+  strain, the paper's Figure 6 after cycling. Each new peak dissipates the area between the two curves.
+
+Material damping, T_d = β·EA·dε/dt (stiffness-proportional, so a material property independent of the
+mesh: β = 2ζ/ω_ref gives the damping ratio ζ at the reference frequency), is added by the element loop while
+the element is taut; the total never pushes.
 """
 
 from __future__ import annotations
@@ -12,6 +30,7 @@ from numba import njit
 
 LINEAR = 0
 PAPER_HYSTERESIS = 1
+MEMORY = 2
 
 N_LAW_PARAMS = 4
 
@@ -24,20 +43,62 @@ def law_arrays(law) -> tuple[int, np.ndarray]:
     if law.kind == "paper_hysteresis":
         params[0] = law.hysteresis_coefficient
         return PAPER_HYSTERESIS, params
+    if law.kind == "memory":
+        params[0] = law.toe_strain
+        params[1] = law.unloading_exponent
+        return MEMORY, params
     raise ValueError(f"unknown tension law {law.kind!r}")
 
 
 @njit(cache=True, inline="always")
-def tension(law_id, params, axial_stiffness, strain, strain_rate):
-    """Tension (N) of one element: zero when slack (eq. 39); eq. (41) scales the contracting branch by a.
+def backbone(params, axial_stiffness, strain):
+    """First-loading curve of the memory law: quadratic toe, then linear (slope EA)."""
+    toe = params[0]
+    if strain <= 0.0:
+        return 0.0
+    if strain < toe:
+        return axial_stiffness * strain * strain / (2.0 * toe)
+    return axial_stiffness * (strain - 0.5 * toe)
+
+
+@njit(cache=True, inline="always")
+def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
+    """Elastic tension (N) of one element.
 
     ``params`` is the law's parameter row as a tuple of floats (scalars, not an array view: passing arrays
-    into a kernel costs reference counting on every call), ``strain`` = (l - l0)/l0, ``strain_rate`` =
-    (dl/dt)/l0, ``axial_stiffness`` = EA.
+    into a kernel costs reference counting on every call), ``strain`` = (l − l0)/l0, ``strain_rate`` =
+    (dl/dt)/l0, ``peak_strain`` the largest strain reached before this step (memory law only).
     """
+    if law_id == MEMORY:
+        if strain <= 0.0:
+            return 0.0
+        if strain >= peak_strain:
+            return backbone(params, axial_stiffness, strain)
+        return backbone(params, axial_stiffness, peak_strain) * (strain / peak_strain) ** params[1]
     # written without early returns: strains hover around zero in slack spans, and unpredictable branches
     # cost more than the arithmetic
     force = axial_stiffness * max(strain, 0.0)
     if law_id == PAPER_HYSTERESIS and strain_rate < 0.0:
         force *= params[0]
     return force
+
+
+def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_strain):
+    """Energy (J) each element would give back on unloading to slack (arrays over elements).
+
+    Linear and eq. (41): ½·EA·ε²·l0 (the loading branch; eq. 41's unloading returns less, which the energy
+    account books as hysteresis). Memory law: the area under the current unloading curve,
+    l0·T_b(ε_p)·ε_p/(n+1)·(ε/ε_p)^(n+1), with ε_p the peak including the present strain.
+    """
+    strain = np.maximum(np.asarray(strain, float), 0.0)
+    energy = 0.5 * axial_stiffness * strain**2 * rest_length
+    memory = np.asarray(law_id) == MEMORY
+    if np.any(memory):
+        p = params[memory]
+        eps = strain[memory]
+        peak = np.maximum(peak_strain[memory], eps)
+        toe, n, ea = p[:, 0], p[:, 1], axial_stiffness[memory]
+        t_peak = np.where(peak < toe, ea * peak**2 / (2.0 * np.maximum(toe, 1e-300)), ea * (peak - 0.5 * toe))
+        ratio = np.divide(eps, peak, out=np.zeros_like(eps), where=peak > 0)
+        energy[memory] = rest_length[memory] * t_peak * peak / (n + 1.0) * ratio ** (n + 1.0)
+    return energy

@@ -26,12 +26,13 @@ class RunInfo:
     integrator: str
     dt_s: float
     step_rule: str
-    omega_max_rad_s: float
+    rate_max_per_s: float
     steps: int
     wall_time_s: float
     stopped: str  # "landed" or "t_end"
     track: dict[str, float]  # running extremes and event times from the kernel
     release_time_s: np.ndarray  # (n,) NaN where a node was never released
+    energy: dict[str, float]  # the energy account (rtns.results.energy)
 
 
 def _finite(value: float | None) -> float | None:
@@ -64,8 +65,10 @@ class Result:
         burnout = self.system.burnout_s
         if burnout is not None and burnout <= float(self.dataset.time[-1]):
             found.append(("burnout", burnout))
+        found.append(("rocket left the launch rail", _finite(track["rail_exit_time"])))
         found.append(("retaining rope taut", _finite(track["retaining_taut_time"])))
         found.append(("rocket landed", _finite(track["landing_time"])))
+        found.append(("system at rest", _finite(track["rest_time"])))
         return sorted(({"event": name, "time_s": t} for name, t in found if t is not None), key=lambda e: e["time_s"])
 
     def summary(self) -> dict[str, Any]:
@@ -95,15 +98,35 @@ class Result:
             "max_wire_rope_tension_N": _finite(track["max_tow_tension"]),
             "max_wire_rope_tension_time_s": _finite(track["max_tow_tension_time"]),
             "events": self.events(),
+            "energy": self.info.energy,
+            "laid_out": self.laid_out() if self.info.stopped == "at rest" else None,
             "integrator": info.integrator,
             "dt_s": info.dt_s,
             "step_rule": info.step_rule,
-            "omega_max_rad_s": info.omega_max_rad_s,
+            "fastest_rate_per_s": info.rate_max_per_s,
             "steps": info.steps,
             "nodes": self.system.n_nodes,
             "elements": self.system.n_nodes - 1,
             "statics_residual_N": self.system.statics_residual_N,
             "wall_time_s": info.wall_time_s,
+        }
+
+    def laid_out(self) -> dict[str, Any]:
+        """Where the system came to rest: bars on the ground, each net unit's deployed length against its
+        rest length (the distance between its two bars over the line between them), the final range."""
+        last = self.dataset.isel(time=-1)
+        bars = self.system.bar_nodes
+        x, y = last.node_x.values[bars], last.node_y.values[bars]
+        along = np.concatenate(([0.0], np.cumsum(self.system.rest_length)))
+        deployed = np.hypot(np.diff(x), np.diff(y))
+        rest = np.diff(along[bars])
+        return {
+            "final_range_m": float(last.rocket_x) if "rocket_x" in last else None,
+            "bar_x_m": x.tolist(),
+            "bar_y_m": y.tolist(),
+            "unit_deployed_length_m": deployed.tolist(),
+            "unit_rest_length_m": rest.tolist(),
+            "unit_stretch_ratio": (deployed / rest).tolist(),
         }
 
     # --- files -------------------------------------------------------------------------------------------

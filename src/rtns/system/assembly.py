@@ -53,6 +53,11 @@ class System:
     node_is_bar: np.ndarray
     rest_length: np.ndarray
     axial_stiffness: np.ndarray
+    damping_time: np.ndarray  # β of the material damping T_d = β·EA·dε/dt (s)
+    linear_density: np.ndarray
+    drag_normal_width: np.ndarray  # C_n·w (m)
+    drag_tangential_width: np.ndarray  # C_t·w (m)
+    node_drag_area: np.ndarray  # C_d·A of a bar (m²)
     law_id: np.ndarray
     law_params: np.ndarray
     element_section: np.ndarray
@@ -90,35 +95,39 @@ def build_system(config: SystemConfig) -> System:
         try:
             solution = solve_draped_state(
                 position, parts["node_mass"], parts["rest_length"], parts["axial_stiffness"],
-                config.environment.gravity_mps2, anchored,
+                config.environment.gravity_mps2, anchored, ground=ground_stiffness_per_mass(config),
             )
         except StaticsError as err:
             raise ConfigError(f"initial draped state (eq. 43): {err}") from None
         position, residual, iterations = solution.position, solution.residual_N, solution.newton_iterations
     else:
         residual = iterations = None
+    fields = {k: parts[k] for k in (
+        "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "damping_time",
+        "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "law_id",
+        "law_params", "tow_elements", "retaining_elements",
+    )}
     return System(
-        node_mass=parts["node_mass"],
+        **fields,
         node_position=position,
         node_velocity=parts["velocity"],
-        node_kind=parts["kind"],
         node_section=np.array(parts["node_section"]),
-        node_is_bar=parts["is_bar"],
-        rest_length=parts["rest_length"],
-        axial_stiffness=parts["axial_stiffness"],
-        law_id=parts["law_id"],
-        law_params=parts["law_params"],
         element_section=np.array(parts["element_section"]),
         rocket=rocket,
         thrust_times=times,
         thrust_forces=forces,
         gravity=config.environment.gravity_mps2,
-        tow_elements=parts["tow_elements"],
-        retaining_elements=parts["retaining_elements"],
         statics_residual_N=residual,
         statics_iterations=iterations,
         section_names=tuple(parts["section_names"]),
     )
+
+
+def ground_stiffness_per_mass(config: SystemConfig) -> float:
+    """ω_g² of the ground's penalty contact (rtns.physics.ground), 0 without ground."""
+    if config.ground is None:
+        return 0.0
+    return (2.0 * math.pi * config.ground.contact_frequency_hz) ** 2
 
 
 def _thrust_table(config: SystemConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -154,81 +163,129 @@ def _law_rows(laws) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ids, dtype=np.int64), np.vstack(rows)
 
 
+def _element_properties(sections, elem_sec: np.ndarray) -> dict:
+    """Per-element arrays from each element's section."""
+    def per_element(values):
+        return np.asarray(values, float)[elem_sec]
+
+    law_id, law_params = _law_rows([sections[k].tension_law for k in elem_sec])
+    return dict(
+        axial_stiffness=per_element([s.axial_stiffness_N for s in sections]),
+        law_id=law_id,
+        law_params=law_params,
+        # β = 2ζ/ω_ref: damping ratio ζ at the reference frequency (stiffness-proportional damping)
+        damping_time=per_element([s.damping_ratio / (np.pi * s.damping_reference_frequency_hz) for s in sections]),
+        linear_density=per_element([s.linear_density_kg_per_m for s in sections]),
+        drag_normal_width=per_element([s.normal_drag_coefficient * s.drag_width_m for s in sections]),
+        drag_tangential_width=per_element([s.tangential_drag_coefficient * s.drag_width_m for s in sections]),
+        element_section=[sections[k].name for k in elem_sec],
+    )
+
+
 def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
     """Mesh the sections from the tow point to the fixing point and place the anchors."""
-    rest, stiff, laws, elem_section = [], [], [], []
+    sections = config.sections
+    rest, elem_sec = [], []
     node_mass = [config.rocket.tow_fitting_mass_kg]
-    node_section, is_bar = [config.sections[0].name], [False]
+    node_section, is_bar, drag_area = [sections[0].name], [False], [0.0]
     held_sections = set(config.release.held_sections)
-    held_nodes = []
-    for s in config.sections:
+    stowed_sections = set(config.stowage.sections) if config.stowage else set()
+    held_nodes, stowed_nodes = [], []
+
+    def add_bar(s):
+        node_mass[-1] += s.supporting_bar_mass_kg
+        drag_area[-1] += s.supporting_bar_drag_area_m2
+        is_bar[-1] = True
+
+    for k, s in enumerate(sections):
         target = s.segment_length_m or config.mesh.segment_length_m
         n_seg = max(1, round(s.length_m / target))
         seg_len = s.length_m / n_seg
         if s.supporting_bar_mass_kg is not None:
-            node_mass[-1] += s.supporting_bar_mass_kg
-            is_bar[-1] = True
+            add_bar(s)
             node_section[-1] = s.name
         for _ in range(s.units):
-            for k in range(n_seg):
+            for _ in range(n_seg):
                 half = 0.5 * s.linear_density_kg_per_m * seg_len
                 node_mass[-1] += half
                 node_mass.append(half)
                 node_section.append(s.name)
                 is_bar.append(False)
+                drag_area.append(0.0)
                 if s.name in held_sections:
                     held_nodes.append(len(node_mass) - 1)
+                if s.name in stowed_sections:
+                    stowed_nodes.append(len(node_mass) - 1)
                 rest.append(seg_len)
-                stiff.append(s.axial_stiffness_N)
-                laws.append(s.tension_law)
-                elem_section.append(s.name)
+                elem_sec.append(k)
             if s.supporting_bar_mass_kg is not None:
-                node_mass[-1] += s.supporting_bar_mass_kg
-                is_bar[-1] = True
+                add_bar(s)
     n = len(node_mass)
     is_bar = np.array(is_bar)
+    rest_a = np.array(rest)
     position = np.zeros((n, 2))
-    position[0] = rocket.tail()
+    kind = np.full(n, kinds.FREE, dtype=np.int64)
+    velocity = np.zeros((n, 2))
+    tow = config.rocket.tow
+    if tow.kind == "bridle":  # the first lumped mass hangs on the strap, straight behind the tail
+        position[0] = rocket.tail() - tow.length_m * rocket.axis()
+    else:
+        position[0] = rocket.tail()
+        kind[0] = kinds.ATTACHED
+        velocity[0] = rocket.tail_velocity()
     position[-1] = (config.fixing_point.x_m, config.fixing_point.y_m)
+    kind[-1] = kinds.FIXED
     bars = np.flatnonzero(is_bar)
     if bars.size:
         c = config.container
         position[bars, 0] = c.first_bar_x_m - c.bar_spacing_m * np.arange(bars.size)
         position[bars, 1] = c.rail_height_m
+        if config.release.hold_supporting_bars:
+            kind[bars] = kinds.HELD
+    kind[held_nodes] = kinds.HELD
     anchored = np.zeros(n, dtype=bool)
     anchored[[0, n - 1]] = True
     anchored[bars] = True
-    rest_a = np.array(rest)
-    _check_spans(position, anchored, rest_a, np.array(elem_section))
-    kind = np.full(n, kinds.FREE, dtype=np.int64)
-    if config.release.hold_supporting_bars:
-        kind[bars] = kinds.HELD
-    kind[held_nodes] = kinds.HELD
-    kind[0] = kinds.ATTACHED
-    kind[-1] = kinds.FIXED
-    velocity = np.zeros((n, 2))
-    velocity[0] = rocket.tail_velocity()
-    law_id, law_params = _law_rows(laws)
-    sections = [s.name for s in config.sections]
-    elem_section_a = np.array(elem_section)
+    if stowed_nodes:
+        stowed = _stowed_nodes(config, position[0], rest_a, np.array(stowed_nodes))
+        position[stowed] = (config.stowage.mouth_x_m, config.stowage.mouth_y_m)
+        kind[stowed] = kinds.STOWED
+        anchored[stowed] = True
+    props = _element_properties(sections, np.array(elem_sec))
+    _check_spans(position, anchored, rest_a, np.array(props["element_section"]))
+    elem_section_a = np.array(props["element_section"])
+    names = [s.name for s in sections]
     return dict(
         node_mass=np.array(node_mass),
+        node_drag_area=np.array(drag_area),
         position=position,
         velocity=velocity,
-        kind=kind,
+        node_kind=kind,
         node_section=node_section,
-        is_bar=is_bar,
+        node_is_bar=is_bar,
         rest_length=rest_a,
-        axial_stiffness=np.array(stiff),
-        law_id=law_id,
-        law_params=law_params,
-        element_section=elem_section,
-        tow_elements=np.flatnonzero(elem_section_a == sections[0]),
-        retaining_elements=np.flatnonzero(elem_section_a == sections[-1]) if len(sections) > 1 else np.zeros(0, int),
+        **props,
+        tow_elements=np.flatnonzero(elem_section_a == names[0]),
+        retaining_elements=np.flatnonzero(elem_section_a == names[-1]) if len(names) > 1 else np.zeros(0, int),
         anchored=anchored,
         solve_statics=True,
-        section_names=sections,
+        section_names=names,
     )
+
+
+def _stowed_nodes(config: SystemConfig, first: np.ndarray, rest_length: np.ndarray, candidates: np.ndarray):
+    """Nodes of the stowed sections still in the container: those beyond the line needed to reach the mouth
+    from the first lumped mass (that stretch hangs between them)."""
+    mouth = np.array([config.stowage.mouth_x_m, config.stowage.mouth_y_m])
+    reach = float(np.hypot(*(mouth - first)))
+    along = np.concatenate(([0.0], np.cumsum(rest_length)))
+    inside = candidates[along[candidates] >= reach]
+    if inside.size == 0:
+        raise ConfigError(
+            f"stowage: the container mouth is {reach:.3f} m from the tow point, more than the stowed sections' "
+            f"{along[candidates[-1]]:.3f} m of line"
+        )
+    return inside
 
 
 def _check_spans(position, anchored, rest_length, element_section, max_strain=0.02):
@@ -269,17 +326,23 @@ def _chain_parts(config: SystemConfig) -> dict:
     anchored = kind != kinds.FREE
     if chain.solve_statics and not (anchored[0] and anchored[-1]):
         raise ConfigError("chain.solve_statics: both end nodes must be fixed, held or attached")
+    zeros = np.zeros(n - 1)
     return dict(
         node_mass=np.array([p.mass_kg for p in chain.nodes]),
+        node_drag_area=np.zeros(n),
         position=position,
         velocity=velocity,
-        kind=kind,
+        node_kind=kind,
         node_section=["chain"] * n,
-        is_bar=np.zeros(n, dtype=bool),
+        node_is_bar=np.zeros(n, dtype=bool),
         rest_length=rest,
         axial_stiffness=np.array([s.ea_N for s in chain.segments]),
         law_id=law_id,
         law_params=law_params,
+        damping_time=zeros,
+        linear_density=zeros,
+        drag_normal_width=zeros,
+        drag_tangential_width=zeros,
         element_section=["chain"] * (n - 1),
         tow_elements=np.arange(n - 1),
         retaining_elements=np.zeros(0, dtype=int),

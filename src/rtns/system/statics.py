@@ -117,23 +117,26 @@ def element_forces(position, rest_lengths, stiffness):
     """Tension, unit vector and length of each element of a chain (element k joins nodes k, k+1)."""
     d = np.diff(position, axis=0)
     length = np.hypot(d[:, 0], d[:, 1])
-    unit = d / length[:, None]
+    unit = np.divide(d, length[:, None], out=np.zeros_like(d), where=length[:, None] > 0)
     tension = np.where(length > rest_lengths, stiffness * (length - rest_lengths) / rest_lengths, 0.0)
     return tension, unit, length
 
 
-def force_residual(position, masses, rest_lengths, stiffness, gravity):
-    """Net static force on every node: tensions plus weight (eq. 43 with q̇ = q̈ = 0)."""
+def force_residual(position, masses, rest_lengths, stiffness, gravity, ground=0.0):
+    """Net static force on every node: tensions plus weight (eq. 43 with q̇ = q̈ = 0), plus the ground's
+    penalty support m·ω_g²·(−y) below y = 0 when ``ground`` = ω_g² > 0."""
     tension, unit, _ = element_forces(position, rest_lengths, stiffness)
     force = np.zeros_like(position)
     force[:, 1] -= masses * gravity
+    if ground > 0:
+        force[:, 1] += masses * ground * np.maximum(-position[:, 1], 0.0)
     pull = tension[:, None] * unit
     force[:-1] += pull
     force[1:] -= pull
     return force
 
 
-def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, max_iterations=50):
+def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, ground=0.0, max_iterations=50):
     """Newton's method on the free nodes' force residual, with a backtracking line search."""
     free = np.flatnonzero(~anchored)
     index = -np.ones(position.shape[0], dtype=int)
@@ -141,14 +144,18 @@ def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, 
     x = position.copy()
 
     def residual_norm(p):
-        return np.max(np.abs(force_residual(p, masses, rest_lengths, stiffness, gravity)[free]), initial=0.0)
+        return np.max(np.abs(force_residual(p, masses, rest_lengths, stiffness, gravity, ground)[free]), initial=0.0)
 
     for iteration in range(max_iterations + 1):
-        force = force_residual(x, masses, rest_lengths, stiffness, gravity)
+        force = force_residual(x, masses, rest_lengths, stiffness, gravity, ground)
         norm = np.max(np.abs(force[free]), initial=0.0)
         if norm <= tol_N or free.size == 0:
             return x, norm, iteration
         jac = _stiffness_matrix(x, rest_lengths, stiffness, index, free.size)
+        if ground > 0:
+            contact = np.zeros(2 * free.size)
+            contact[1::2] = masses[free] * ground * (x[free, 1] < 0)
+            jac = (jac + scipy.sparse.diags(contact)).tocsc()
         step = scipy.sparse.linalg.spsolve(jac, force[free].ravel()).reshape(-1, 2)
         if not np.all(np.isfinite(step)):
             break
@@ -160,7 +167,7 @@ def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, 
                 break
             alpha *= 0.5
         x = trial
-    worst = free[np.argmax(np.abs(force_residual(x, masses, rest_lengths, stiffness, gravity)[free]).max(axis=1))]
+    worst = free[np.argmax(np.abs(force_residual(x, masses, rest_lengths, stiffness, gravity, ground)[free]).max(axis=1))]
     raise StaticsError(
         f"Newton's method did not converge in {max_iterations} iterations: residual {norm:.3g} N "
         f"(tolerance {tol_N:.3g} N), worst at node {worst}"
@@ -192,8 +199,11 @@ def _stiffness_matrix(position, rest_lengths, stiffness, index, n_free):
     return (matrix + floor).tocsc()
 
 
-def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None):
-    """Static equilibrium of a chain whose ``anchored`` nodes are given: shooting per span, then Newton."""
+def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0):
+    """Static equilibrium of a chain whose ``anchored`` nodes are given: shooting per span, then Newton.
+
+    With ``ground`` = ω_g² > 0 the spans are first solved in the air, every node below y = 0 is lifted onto
+    it, and Newton's method finds the equilibrium with the ground's penalty support (static sink g/ω_g²)."""
     position = np.asarray(position, float).copy()
     anchors = np.flatnonzero(anchored)
     if anchors.size < 2 or anchors[0] != 0 or anchors[-1] != position.shape[0] - 1:
@@ -206,6 +216,10 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
         )
     if tol_N is None:
         tol_N = 1e-9 * max(gravity * masses.sum(), 1.0)
-    solved, residual, iterations = newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N)
+    if ground > 0:
+        position[~anchored, 1] = np.maximum(position[~anchored, 1], 0.0)
+    solved, residual, iterations = newton(
+        position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, ground
+    )
     tension, _, _ = element_forces(solved, rest_lengths, stiffness)
     return StaticSolution(solved, tension, float(residual), iterations)

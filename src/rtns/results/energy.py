@@ -1,0 +1,74 @@
+"""The energy account of a run: where the motor's work went.
+
+The kernels integrate, with the integrator's own weights, the power of every force that is not a potential:
+thrust, the elements' tension (T_el·dl/dt), material damping, aerodynamics, the ground and the payout's
+hold-back. Here they are combined with the state at the start and at the end:
+
+    thrust work = ΔKE + ΔPE + ΔU_elastic + hysteresis + damping + aerodynamics + ground + payout + residual
+
+with hysteresis = element work − ΔU_elastic (what the elements took in and will not give back), payout =
+the work of the hold-back less the kinetic and potential energy given to the paid-out nodes as they entered
+the line (for a λ·v² pick-up, half of it). The residual measures integration error and event jumps; it
+should be a small fraction of the thrust work.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rtns.core.equations import P_AERO, P_DAMPING, P_ELASTIC, P_GROUND, P_PAYOUT, P_THRUST, ROCKET_DOF
+from rtns.physics.tension import stored_energy
+
+
+def _split(system, y):
+    n = system.n_nodes
+    ndof = ROCKET_DOF + 2 * n
+    q, qd = y[:ndof], y[ndof:]
+    return q[:ROCKET_DOF], qd[:ROCKET_DOF], q[ROCKET_DOF:].reshape(n, 2), qd[ROCKET_DOF:].reshape(n, 2)
+
+
+def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
+    """Kinetic, gravitational and stored elastic energy (J) of a state."""
+    rq, rv, pos, vel = _split(system, y)
+    g = system.gravity
+    kinetic = 0.5 * float(np.sum(system.node_mass * np.sum(vel**2, axis=1)))
+    potential = g * float(np.sum(system.node_mass * pos[:, 1]))
+    r = system.rocket
+    elastic_bridle = 0.0
+    if r is not None:
+        kinetic += 0.5 * r.mass * float(rv[1] ** 2 + rv[2] ** 2) + 0.5 * r.inertia * float(rv[0] ** 2)
+        potential += g * r.mass * float(rq[2])
+        length0, stiffness = bridle
+        if length0 > 0:
+            tail = rq[1:3] - r.tail_distance * np.array([np.cos(rq[0]), np.sin(rq[0])])
+            stretch = max(0.0, float(np.hypot(*(pos[0] - tail))) - length0)
+            elastic_bridle = 0.5 * stiffness * stretch**2
+    strain = np.hypot(*np.diff(pos, axis=0).T) / system.rest_length - 1.0
+    elastic = float(
+        np.sum(stored_energy(system.law_id, system.law_params, system.axial_stiffness, system.rest_length, strain,
+                             peak))
+    )
+    return {"kinetic_J": kinetic, "potential_J": potential, "elastic_J": elastic + elastic_bridle}
+
+
+def energy_account(system, y_start, y_end, peak, integrated, injected_index=-1, bridle=(0.0, 0.0)) -> dict:
+    """Energy account between two states from the integrated power terms (rtns.core.integrators)."""
+    start = mechanical_energy(system, y_start, np.zeros_like(peak), bridle)
+    end = mechanical_energy(system, y_end, peak, bridle)
+    delta = {k: end[k] - start[k] for k in start}
+    account = {
+        "thrust_work_J": float(integrated[P_THRUST]),
+        "kinetic_change_J": delta["kinetic_J"],
+        "potential_change_J": delta["potential_J"],
+        "elastic_change_J": delta["elastic_J"],
+        "hysteresis_dissipated_J": float(integrated[P_ELASTIC]) - delta["elastic_J"],
+        "damping_dissipated_J": 0.0 - float(integrated[P_DAMPING]),
+        "aerodynamic_dissipated_J": 0.0 - float(integrated[P_AERO]),
+        "ground_dissipated_J": 0.0 - float(integrated[P_GROUND]),
+        "payout_dissipated_J": 0.0 - float(integrated[P_PAYOUT]) - float(integrated[injected_index]),
+    }
+    spent = sum(v for k, v in account.items() if k != "thrust_work_J")
+    account["residual_J"] = account["thrust_work_J"] - spent
+    scale = max(abs(account["thrust_work_J"]), 1e-300)
+    account["residual_fraction_of_thrust_work"] = account["residual_J"] / scale
+    return account

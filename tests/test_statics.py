@@ -1,0 +1,122 @@
+"""Theory tier: the elastic catenary (the draped state of eq. 43) against exact and analytic solutions.
+
+A uniform line of rest length L0, linear density λ and stiffness EA hangs between two fixed supports at the
+same height, SPAN apart. rtns lumps half of each segment's mass at each end node, so the supports carry
+half a segment's weight each and the N − 1 interior nodes carry λ·ds each.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.optimize
+
+import rtns
+from chains import G, config, numerics, straight, uniform_chain
+
+SPAN, L0, DENSITY, EA = 8.0, 10.0, 1.0, 2.0e3  # strain ≈ 1.5–3 %: the elastic stretch is visible in the sag
+
+
+def hanging_chain(n_segments: int, t_end: float = 0.1):
+    # laid on the chord; solve_statics replaces the interior nodes by the draped state
+    nodes, segments = uniform_chain(straight(n_segments, SPAN), density=DENSITY, ea=EA, rest_length=L0 / n_segments,
+                                    fixed=(0, -1))
+    return config(nodes, segments, solve_statics=True, num=numerics(t_end))
+
+
+def exact_discrete_chain(masses: np.ndarray, n_segments: int):
+    """The discrete elastic chain, solved here independently of rtns: unknowns H (horizontal tension, the
+    same in every segment) and V0 (downward vertical tension component of the first segment). Walking from
+    the left support, segment k carries V_k = V0 − g·Σ_{j=1..k} m_j and has length l0·(1 + T_k/EA)."""
+    ds = L0 / n_segments
+    interior_weight = G * np.concatenate(([0.0], np.cumsum(masses[1:-1])))
+
+    def walk(unknowns):
+        h, v0 = unknowns
+        v = v0 - interior_weight
+        t = np.hypot(h, v)
+        length = ds * (1.0 + t / EA)
+        x = np.concatenate(([0.0], np.cumsum(length * h / t)))
+        y = np.concatenate(([0.0], -np.cumsum(length * v / t)))
+        return x, y, t
+
+    def miss(unknowns):
+        x, y, _ = walk(unknowns)
+        return [x[-1] - SPAN, y[-1]]
+
+    weight = interior_weight[-1]
+    root = scipy.optimize.fsolve(miss, [weight, weight / 2], xtol=1e-13)
+    assert np.max(np.abs(miss(root))) < 1e-12 * SPAN  # fsolve may stop on "no progress" at round-off
+    x, y, tension = walk(root)
+    return root[0], root[1], np.column_stack((x, y)), tension
+
+
+def irvine_catenary():
+    """Continuous elastic catenary (Irvine, Cable Structures, 1981), supports level, w = λg per unstretched
+    length: SPAN = H·L0/EA + (2H/w)·asinh(wL0/2H); sag = (H/w)(√(1+(wL0/2H)²) − 1) + wL0²/(8EA);
+    support reaction T = √(H² + (wL0/2)²)."""
+    w = DENSITY * G
+    h = scipy.optimize.brentq(lambda h: h * L0 / EA + 2 * h / w * math.asinh(w * L0 / (2 * h)) - SPAN,
+                              1e-3, 1e6, xtol=1e-14)
+    sag = h / w * (math.sqrt(1 + (w * L0 / (2 * h)) ** 2) - 1) + w * L0**2 / (8 * EA)
+    return h, sag, math.hypot(h, w * L0 / 2)
+
+
+def tensions(position: np.ndarray, rest: float) -> np.ndarray:
+    return EA * (np.hypot(*np.diff(position, axis=0).T) / rest - 1.0)
+
+
+@pytest.mark.parametrize("n_segments", [10, 40])
+def test_draped_state_is_the_exact_discrete_elastic_chain(n_segments):
+    system = rtns.build_system(hanging_chain(n_segments))
+    h, v0, position, tension = exact_discrete_chain(system.node_mass, n_segments)
+    # Both solve the same algebraic problem to Newton/fsolve tolerance (residual 1e-9·weight): agreement to
+    # ~1e-12 relative is expected; 1e-9 leaves room for the conditioning of the shooting problem.
+    scale = SPAN
+    assert np.max(np.abs(system.node_position - position)) < 1e-9 * scale  # measured ~2e-15 m
+    got = tensions(system.node_position, L0 / n_segments)
+    np.testing.assert_allclose(got, tension, rtol=1e-9)  # includes both end tensions
+    np.testing.assert_allclose(got[0], math.hypot(h, v0), rtol=1e-9)
+    # the reported residual: largest force imbalance on a free node, next to each node's weight
+    assert system.statics_residual_N < 1e-9 * G * system.node_mass.sum()
+
+
+def test_discrete_chain_converges_to_irvine_catenary_at_second_order():
+    h_c, sag_c, reaction_c = irvine_catenary()
+    errors = []
+    for n in (10, 20, 40, 80):
+        system = rtns.build_system(hanging_chain(n))
+        p, m = system.node_position, system.node_mass
+        d = p[1] - p[0]
+        tension0 = EA * (math.hypot(*d) / (L0 / n) - 1.0)
+        h = tension0 * d[0] / math.hypot(*d)
+        # The first segment's tension is the continuous tension half a segment in (O(ds) off the support
+        # value); the support reaction adds the half-segment weight lumped at the support node, which makes
+        # its vertical part exactly wL0/2, so the reaction converges like the interior: O(ds²).
+        reaction = math.hypot(h, -tension0 * d[1] / math.hypot(*d) + G * m[0])
+        sag = -p[n // 2, 1]  # n even: the middle node is at mid-arc
+        errors.append([abs(h / h_c - 1), abs(sag / sag_c - 1), abs(reaction / reaction_c - 1)])
+    errors = np.array(errors)
+    ratios = errors[:-1] / errors[1:]
+    # The lumped chain is a midpoint-rule discretisation of the continuous cable: errors O(ds²), so halving
+    # ds divides them by 4 (measured 3.99–4.04 for H, sag and reaction).
+    assert np.all((ratios > 3.7) & (ratios < 4.3)), ratios
+    assert np.all(errors[-1] < 1e-4)  # N = 80: measured H 3.8e-5, sag 8.2e-5, reaction 1.1e-5
+    # the elastic terms matter: the inextensible catenary (2a·sinh(SPAN/2a) = L0) sags ~2 % less, far
+    # outside these errors, so a law or lumping that dropped the stretch would fail here
+    a = scipy.optimize.brentq(lambda a: 2 * a * math.sinh(SPAN / (2 * a)) - L0, 0.5, 100.0, xtol=1e-14)
+    inextensible_sag = a * (math.cosh(SPAN / (2 * a)) - 1)
+    assert abs(inextensible_sag / sag_c - 1) > 100 * errors[-1, 1]
+
+
+def test_dynamic_run_started_from_the_draped_state_stays_put():
+    config_ = hanging_chain(20, t_end=0.1)
+    result = rtns.simulate(config_)
+    ds = result.dataset
+    displacement = np.hypot(ds.node_x - ds.node_x.isel(time=0), ds.node_y - ds.node_y.isel(time=0))
+    # a residual force of ~1e-11 N on 0.5 kg nodes moves them by ~ r/k ~ 1e-15 m; anything visible (1e-9 m
+    # on a 10 m line) would mean the statics and the dynamics disagree on the forces (sign, lumping, law)
+    assert float(displacement.max()) < 1e-9
+    assert float(ds.time[-1]) == pytest.approx(0.1)
