@@ -1,6 +1,7 @@
 """Command line: a thin layer over the Python API (parse, call, print, set the exit status).
 
-Exit status: 0 success, 2 bad input (configuration, files), 3 a run that blew up numerically.
+Exit status: 0 success, 1 a convergence study outside its tolerances, 2 bad input (configuration, files),
+3 a run that blew up numerically.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 
 from rtns.config.loading import ConfigError, list_presets, load_config
 
+EXIT_NOT_CONVERGED = 1
 EXIT_INPUT = 2
 EXIT_BLOW_UP = 3
 
@@ -47,13 +49,24 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--paper-numerics", action="store_true", help="the paper's RK4 with dt = 1e-6 s")
     sim.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     sim.add_argument("--animate", action="store_true", help="also write deployment.gif")
+    sim.add_argument("--until-rest", action="store_true", help="go on after landing until the system is still")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    conv = sub.add_parser(
+        "convergence", help="rerun with dt/2, half the segment length and the launcher moved 1 mm; compare"
+    )
+    conv.add_argument("config", nargs="?", help="TOML system description")
+    conv.add_argument("--preset", help="a shipped preset instead of a file")
+    conv.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="override a field")
+    conv.add_argument("--rel-tol", type=float, default=0.005, help="relative tolerance (default 0.5 %%)")
+    conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
     sub.add_parser("presets", help="list the shipped presets")
     return parser
 
 
 def _overrides(args) -> list[str]:
     items = list(args.set)
+    if args.until_rest:
+        items += ["numerics.until_rest=true"]
     if args.paper_numerics:
         items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6"]
     if args.integrator:
@@ -95,6 +108,26 @@ def _simulate(args) -> int:
     return 0
 
 
+def _convergence(args) -> int:
+    from rtns.analysis.convergence import convergence_study, report
+    from rtns.simulate import SimulationError, simulate
+
+    if (args.config is None) == (args.preset is None):
+        raise ConfigError("give a configuration file or --preset NAME (not both)")
+    config = load_config(args.config, preset=args.preset, overrides=args.set)
+    try:
+        base, runs, comparisons = convergence_study(
+            config, simulate, args.rel_tol, args.time_tol, progress=lambda name: print(f"running {name} ...")
+        )
+    except SimulationError as err:
+        print(f"rtns: {err}", file=sys.stderr)
+        return EXIT_BLOW_UP
+    print(report(base, runs, comparisons))
+    failed = [c for c in comparisons if not c.passed]
+    print(f"{len(comparisons) - len(failed)} of {len(comparisons)} within tolerance")
+    return EXIT_NOT_CONVERGED if failed else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -102,6 +135,8 @@ def main(argv: list[str] | None = None) -> int:
             for name, description in list_presets().items():
                 print(f"{name:<20} {description}")
             return 0
+        if args.command == "convergence":
+            return _convergence(args)
         return _simulate(args)
     except ConfigError as err:
         print(f"rtns: {err}", file=sys.stderr)

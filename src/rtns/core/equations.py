@@ -32,6 +32,10 @@ from rtns.physics.thrust import thrust_at
 
 ROCKET_DOF = 3
 
+# LLVM's fast-math without the no-NaN/no-infinity assumptions, so that a blow-up still propagates NaN to the
+# integrator's check; halves the cost of the element loop
+FAST_MATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
 # power terms written by `derivatives`, integrated by the integrator into the energy account (W)
 (P_THRUST, P_ELASTIC, P_DAMPING, P_AERO, P_GROUND, P_PAYOUT) = range(6)
 N_POWER = 6
@@ -77,7 +81,7 @@ def tail_point(q, qd, l0):
     return q[1] - l0 * c, q[2] - l0 * s, qd[1] + l0 * s * qd[0], qd[2] - l0 * c * qd[0]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST_MATH)
 def element_forces(model, pos, vel, kind, peak, node_force, element_tension, element_strain, power):
     """Tension, damping, payout and line drag of every element added to its nodes, then each node's weight,
     bar drag and ground contact (eqs. 40, 42)."""

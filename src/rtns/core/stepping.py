@@ -7,8 +7,8 @@ The chain's highest angular frequency is bounded by Gershgorin's theorem on M⁻
 (tension-only elements are at most this stiff along the line, their transverse stiffness T/l is far
 smaller, and ω_g is the ground contact's frequency). The attached tow point moves with the rocket, so its
 mass there is M_d plus the rocket's effective mass at the tail across the axis, 1 / (1/m0 + l0²/J0).
-Stiffness-proportional material damping (β) gives the mode the damping ratio ζ_i = β·ω_i/2; an overdamped
-mode's fast root is ω_i·(ζ_i + √(ζ_i² − 1)). With r_max the largest of these rates, an explicit integrator is
+Stiffness-proportional material damping (β_e) is bounded the same way, 2ζ_i·ω_i ≤ 2·Σ_e β_e·k_e / m_i; an
+overdamped mode's fast root is ω_i·(ζ_i + √(ζ_i² − 1)). With r_max the largest of these rates, an explicit integrator is
 stable for r·dt below its limit (classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78;
 symplectic Euler: 2); the step is
 
@@ -35,9 +35,9 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     node_stiffness[:-1] += k
     node_stiffness[1:] += k
     node_stiffness[0] += bridle_stiffness
-    beta = np.zeros(system.n_nodes)
-    beta[:-1] = system.damping_time
-    beta[1:] = np.maximum(beta[1:], system.damping_time)
+    node_damping = np.zeros(system.n_nodes)  # Σ_e β_e·k_e, the damping matrix's Gershgorin row
+    node_damping[:-1] += system.damping_time * k
+    node_damping[1:] += system.damping_time * k
     mass = system.node_mass.astype(float).copy()
     rocket = system.rocket
     if rocket is not None and system.node_kind[0] == ATTACHED:
@@ -46,7 +46,7 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     if not np.any(moving):
         return 0.0
     omega = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2)
-    zeta = 0.5 * beta[moving] * omega
+    zeta = node_damping[moving] / (mass[moving] * omega)
     rate = np.where(zeta > 1.0, omega * (zeta + np.sqrt(np.maximum(zeta**2 - 1.0, 0.0))), omega)
     return float(rate.max())
 

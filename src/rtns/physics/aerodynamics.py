@@ -24,7 +24,7 @@ from numba import njit
 @njit(cache=True, inline="always")
 def wind_at(height, wind_speed, reference_height, exponent):
     """Horizontal wind speed (m/s) at a height (m)."""
-    if height <= 0.0:
+    if height <= 0.0 or wind_speed == 0.0:
         return 0.0
     if exponent == 0.0:
         return wind_speed

@@ -100,17 +100,40 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity):
         if np.max(np.abs(root.fun)) < 1e-10:
             break
     else:
-        raise StaticsError(
-            f"the span from {np.round(start, 4).tolist()} to {np.round(end, 4).tolist()} ({rest_lengths.size} "
-            f"segments, {total:.3g} m of line) has no draped state the shooting method could find: "
-            f"{root.message.strip()} A deep span on few segments is the usual cause: use a finer mesh "
-            "(mesh.segment_length_m)."
-        )
+        # no all-taut solution: part of the span hangs slack (a short V span folds onto one anchor)
+        return _hang_with_slack(start, end, masses, rest_lengths, gravity)
     points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, root.x[0] * scale, root.x[1] * scale)
     interior = points[1:-1].copy()
     interior[:, 0] = start[0] + sign * interior[:, 0]
     interior[:, 1] += start[1]
     return interior
+
+
+def _hang_with_slack(start, end, masses, rest_lengths, gravity):
+    """Inextensible equilibrium of a span that may have slack segments: the lowest potential energy with
+    every segment at most its rest length (Newton's method then adds the elastic stretch)."""
+    fractions = np.concatenate(([0.0], np.cumsum(rest_lengths))) / rest_lengths.sum()
+    guess = (start + np.outer(fractions, end - start))[1:-1]
+
+    def chain(z):
+        return np.vstack((start, z.reshape(-1, 2), end))
+
+    def reach(z):
+        d = np.diff(chain(z), axis=0)
+        return rest_lengths**2 - np.sum(d * d, axis=1)
+
+    solution = scipy.optimize.minimize(
+        lambda z: gravity * float(masses @ z[1::2]), guess.ravel(), method="SLSQP",
+        constraints=[{"type": "ineq", "fun": reach}], options={"maxiter": 500, "ftol": 1e-12},
+    )
+    if not solution.success:
+        raise StaticsError(
+            f"the span from {np.round(start, 4).tolist()} to {np.round(end, 4).tolist()} ({rest_lengths.size} "
+            f"segments, {rest_lengths.sum():.3g} m of line) has no draped state the solver could find: "
+            f"{solution.message}. A deep span on few segments is the usual cause: use a finer mesh "
+            "(mesh.segment_length_m)."
+        )
+    return solution.x.reshape(-1, 2)
 
 
 def element_forces(position, rest_lengths, stiffness):
@@ -199,27 +222,34 @@ def _stiffness_matrix(position, rest_lengths, stiffness, index, n_free):
     return (matrix + floor).tocsc()
 
 
+def _solve_spans(position, masses, rest_lengths, stiffness, gravity, anchored):
+    anchors = np.flatnonzero(anchored)
+    for a, b in zip(anchors[:-1], anchors[1:]):
+        if b - a >= 2:
+            position[a + 1 : b] = solve_span(
+                position[a], position[b], masses[a + 1 : b], rest_lengths[a:b], stiffness[a:b], gravity
+            )
+
+
 def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0):
     """Static equilibrium of a chain whose ``anchored`` nodes are given: shooting per span, then Newton.
 
-    With ``ground`` = ω_g² > 0 the spans are first solved in the air, every node below y = 0 is lifted onto
-    it, and Newton's method finds the equilibrium with the ground's penalty support (static sink g/ω_g²)."""
+    With ``ground`` = ω_g² > 0, line that would hang below y = 0 lies on the ground instead: those nodes are
+    put on it, where static friction holds them, the spans above are solved again, and Newton's method
+    balances the rest with the ground's penalty support included."""
     position = np.asarray(position, float).copy()
     anchors = np.flatnonzero(anchored)
     if anchors.size < 2 or anchors[0] != 0 or anchors[-1] != position.shape[0] - 1:
         raise StaticsError("the draped state needs both end nodes of the chain anchored")
-    for a, b in zip(anchors[:-1], anchors[1:]):
-        if b - a < 2:
-            continue
-        position[a + 1 : b] = solve_span(
-            position[a], position[b], masses[a + 1 : b], rest_lengths[a:b], stiffness[a:b], gravity
-        )
+    _solve_spans(position, masses, rest_lengths, stiffness, gravity, anchored)
+    held = anchored.copy()
+    if ground > 0:
+        lying = ~anchored & (position[:, 1] < 0.0)
+        position[lying, 1] = 0.0
+        held |= lying
+        _solve_spans(position, masses, rest_lengths, stiffness, gravity, held)
     if tol_N is None:
         tol_N = 1e-9 * max(gravity * masses.sum(), 1.0)
-    if ground > 0:
-        position[~anchored, 1] = np.maximum(position[~anchored, 1], 0.0)
-    solved, residual, iterations = newton(
-        position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, ground
-    )
+    solved, residual, iterations = newton(position, masses, rest_lengths, stiffness, gravity, held, tol_N, ground)
     tension, _, _ = element_forces(solved, rest_lengths, stiffness)
     return StaticSolution(solved, tension, float(residual), iterations)

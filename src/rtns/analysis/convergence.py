@@ -1,0 +1,98 @@
+"""Do a configuration's answers converge? Rerun it with dt/2, with half the segment length, and with the
+launcher moved by 1 mm, and compare the key results with the base run.
+
+A result passes when it changes by less than ``rel_tol`` (0.5 %) of its value, or, for times, by less than
+``time_tol_s`` (5 ms) as well; a result that is missing in one run and present in the other fails.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from rtns.config.loading import apply_overrides, validate
+from rtns.config.schema import SystemConfig
+
+KEY_RESULTS = ("flight_time_s", "range_m", "apex_m", "first_bar_release_s")
+TIME_RESULTS = {"flight_time_s", "first_bar_release_s"}
+
+
+@dataclass(frozen=True)
+class Comparison:
+    variant: str
+    key: str
+    base: float | None
+    value: float | None
+    tolerance: float
+
+    @property
+    def change(self) -> float | None:
+        if self.base is None or self.value is None:
+            return None
+        return self.value - self.base
+
+    @property
+    def relative(self) -> float | None:
+        if self.change is None or self.base == 0:
+            return None
+        return self.change / abs(self.base)
+
+    @property
+    def passed(self) -> bool:
+        if self.base is None and self.value is None:
+            return True
+        return self.change is not None and abs(self.change) <= self.tolerance
+
+
+def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3) -> dict[str, SystemConfig]:
+    """The refined and perturbed configurations, named."""
+    data = config.model_dump(mode="json")
+    halves = [f"mesh.segment_length_m={config.mesh.segment_length_m / 2!r}"]
+    for i, section in enumerate(config.sections or []):
+        if section.segment_length_m is not None:
+            halves.append(f"sections.{i}.segment_length_m={section.segment_length_m / 2!r}")
+    rocket = config.rocket
+    changes = {"dt/2": [f"numerics.dt_s={base_dt / 2!r}"], "segment/2": halves}
+    if rocket is not None:
+        changes[f"launcher +{shift_m * 1e3:g} mm x"] = [f"rocket.centroid_x_m={rocket.centroid_x_m + shift_m!r}"]
+        changes[f"launcher +{shift_m * 1e3:g} mm y"] = [f"rocket.centroid_y_m={rocket.centroid_y_m + shift_m!r}"]
+    return {name: validate(apply_overrides(data, items)) for name, items in changes.items()}
+
+
+def compare(base: dict[str, Any], runs: dict[str, dict[str, Any]], rel_tol=0.005, time_tol_s=0.005):
+    """Comparisons of every key result of every variant against the base summary."""
+    out = []
+    for name, summary in runs.items():
+        for key in KEY_RESULTS:
+            b, v = base.get(key), summary.get(key)
+            tol = rel_tol * abs(b) if b is not None else 0.0
+            if key in TIME_RESULTS:
+                tol = min(tol, time_tol_s) if b is not None else 0.0
+            out.append(Comparison(name, key, b, v, tol))
+    return out
+
+
+def convergence_study(config: SystemConfig, simulate, rel_tol=0.005, time_tol_s=0.005, progress=None):
+    """Run the base and every variant with ``simulate(config) -> Result``; returns (base summary, runs,
+    comparisons)."""
+    base = simulate(config).summary()
+    runs = {}
+    for name, variant in variants(config, base["dt_s"]).items():
+        if progress is not None:
+            progress(name)
+        runs[name] = simulate(variant).summary()
+    return base, runs, compare(base, runs, rel_tol, time_tol_s)
+
+
+def report(base: dict[str, Any], runs: dict[str, dict[str, Any]], comparisons: list[Comparison]) -> str:
+    lines = [f"base: dt {base['dt_s']:.3g} s, {base['nodes']} nodes, wall {base['wall_time_s']:.2f} s"]
+    for name, s in runs.items():
+        lines.append(f"{name}: dt {s['dt_s']:.3g} s, {s['nodes']} nodes, wall {s['wall_time_s']:.2f} s")
+    lines.append(f"{'variant':<20} {'result':<22} {'base':>10} {'variant':>10} {'change':>10} {'%':>8} {'tol':>9}  ok")
+    for c in comparisons:
+        fmt = (lambda v: f"{v:10.5g}" if v is not None else f"{'none':>10}")
+        rel = f"{100 * c.relative:8.3f}" if c.relative is not None else f"{'':>8}"
+        change = f"{c.change:+10.4g}" if c.change is not None else f"{'':>10}"
+        lines.append(f"{c.variant:<20} {c.key:<22} {fmt(c.base)} {fmt(c.value)} {change} {rel} {c.tolerance:9.3g}  "
+                     f"{'yes' if c.passed else 'NO'}")
+    return "\n".join(lines)
