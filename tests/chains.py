@@ -63,10 +63,13 @@ def rocket_tail(r: dict) -> np.ndarray:
 
 def config(nodes: Sequence[dict], segments: Sequence[dict], *, gravity=G, num: dict, solve_statics=False,
            rocket_table: dict | None = None, release: dict | None = None, name="theory-test"):
-    """A validated SystemConfig of the plain-chain form (``rocket_table`` given: node 0 is its tow point)."""
+    """A validated SystemConfig of the plain-chain form (``rocket_table`` given: node 0 is its tow point).
+
+    The theory tier runs the paper's model on purpose: no air, no ground, no damping (each is opt-in)."""
     data = dict(
         name=name,
-        environment=dict(gravity_mps2=float(gravity)),
+        model="paper",
+        environment=dict(gravity_mps2=float(gravity), air_density_kg_m3=0.0),
         numerics=num,
         chain=dict(nodes=list(nodes), segments=list(segments), solve_statics=solve_statics,
                    attach_to_rocket=rocket_table is not None),

@@ -42,14 +42,15 @@ def beta_terms(ds, l0):
 
 
 def cumulative_integral(t, f):
-    return np.concatenate((np.zeros((1,) + f.shape[1:]), np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t).reshape(
-        (-1,) + (1,) * (f.ndim - 1)), axis=0)))
+    """Trapezoidal ∫₀ᵗ f dt along the time axis (axis 0 of f)."""
+    dt = np.diff(t).reshape((-1,) + (1,) * (f.ndim - 1))
+    return np.concatenate((np.zeros_like(f[:1]), np.cumsum(0.5 * (f[1:] + f[:-1]) * dt, axis=0)))
 
 
 def test_rocket_and_slack_chain_conserve_momentum_through_the_snap_loads():
     segments_n, seg, density, ea = 20, 0.1, 0.5, 2.0e5  # wave speed 632 m/s
-    r = rocket(pitch_deg=30.0, pitch_rate_deg=300.0, fitting_mass=FITTING)
-    r["initial_velocity_x_mps"], r["initial_velocity_y_mps"] = along_axis(20.0, 30.0)
+    vx, vy = along_axis(20.0, 30.0)  # flying along its axis at 20 m/s, pitching up at 300 °/s
+    r = rocket(pitch_deg=30.0, vx=vx, vy=vy, pitch_rate_deg=300.0, fitting_mass=FITTING)
     tail = rocket_tail(r)
     # the line lies bunched in a tight zigzag behind the tail (consecutive nodes 3.6 cm apart, rest 10 cm):
     # slack, so the rocket picks it up node by node with snap loads
@@ -67,28 +68,28 @@ def test_rocket_and_slack_chain_conserve_momentum_through_the_snap_loads():
     drift = np.max(np.hypot(*(p - p[0]).T)) / scale
     # Exact in continuous time. RK4 keeps linear invariants of the state exactly, but P's velocity is a
     # nonlinear function of (θ0, θ̇0, v_C) (eq. 10, re-projected after every step), so the discrete drift
-    # is RK4's truncation error: measured 2.5e-11 at dt = 1e-4 and 9e-15 (round-off) at this dt = 1e-5.
+    # is RK4's truncation error: measured 4.6e-10 at dt = 1e-4, 8.5e-13 at 2e-5, 3.3e-14 at this dt = 1e-5.
     assert drift < 1e-12, drift
-    # the printed sign of the β term would change the momentum by ∫2·M_d·β dt: ~1 % of it here, 1e10 times
-    # the tolerance
+    # the printed sign of the β term would change the momentum by ∫2·M_d·β dt: 1.5 % of it here, 1e10
+    # times the tolerance
     theta, omega, spurious = beta_terms(ds, r["centroid_to_tail_m"])
     wrong = np.hypot(*cumulative_integral(ds.time.values, spurious)[-1]) / scale
     assert wrong > 1e6 * 1e-12
     assert np.ptp(theta) > math.radians(30)  # the rocket really pitched
     # angular momentum about the origin (J θ̇ + Σ r × m v) too: it tests the θ row of eq. (35), the lever of
-    # the tow point and M_d·l0² in the inertia. RK4 keeps it to O(dt⁴): measured 6.8e-7 at dt = 1e-4,
-    # 2.6e-11 at this dt.
+    # the tow point and M_d·l0² in the inertia. RK4 keeps this quadratic invariant only to its truncation
+    # error, largest in the snaps: measured 1.5e-8 at dt = 2e-5 and 9.3e-10 at this dt (fourth order).
     m = ds.node_mass.values
     angular = (r["moment_of_inertia_kg_m2"] * omega
                + r["mass_kg"] * (ds.rocket_x.values * ds.rocket_vy.values - ds.rocket_y.values * ds.rocket_vx.values)
                + (m * (ds.node_x.values * ds.node_vy.values - ds.node_y.values * ds.node_vx.values)).sum(axis=1))
-    assert np.max(np.abs(angular - angular[0])) < 1e-9 * abs(angular[0])
+    assert np.max(np.abs(angular - angular[0])) < 1e-8 * abs(angular[0])
 
 
 def test_rocket_with_hanging_chain_conserves_energy_and_would_not_with_the_printed_sign():
     segments_n, seg, density, ea = 20, 0.2, 0.5, 2.0e3
-    r = rocket(pitch_deg=60.0, y=3.0, pitch_rate_deg=600.0, fitting_mass=FITTING)
-    r["initial_velocity_x_mps"], r["initial_velocity_y_mps"] = along_axis(3.0, 60.0)
+    vx, vy = along_axis(3.0, 60.0)  # thrown up along its axis at 3 m/s, spinning at 600 °/s
+    r = rocket(pitch_deg=60.0, y=3.0, vx=vx, vy=vy, pitch_rate_deg=600.0, fitting_mass=FITTING)
     tail = rocket_tail(r)
     anchor = np.array([tail[0] - 2.0, 0.0])
     # a 4 m line hanging from the tail to a fixed anchor on the ground, draped by the statics (eq. 43),

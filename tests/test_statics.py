@@ -77,7 +77,7 @@ def test_draped_state_is_the_exact_discrete_elastic_chain(n_segments):
     scale = SPAN
     assert np.max(np.abs(system.node_position - position)) < 1e-9 * scale  # measured ~2e-15 m
     got = tensions(system.node_position, L0 / n_segments)
-    np.testing.assert_allclose(got, tension, rtol=1e-9)  # includes both end tensions
+    np.testing.assert_allclose(got, tension, rtol=1e-9)  # both end tensions too; measured 1.3e-13
     np.testing.assert_allclose(got[0], math.hypot(h, v0), rtol=1e-9)
     # the reported residual: largest force imbalance on a free node, next to each node's weight
     assert system.statics_residual_N < 1e-9 * G * system.node_mass.sum()
@@ -104,7 +104,7 @@ def test_discrete_chain_converges_to_irvine_catenary_at_second_order():
     # ds divides them by 4 (measured 3.99–4.04 for H, sag and reaction).
     assert np.all((ratios > 3.7) & (ratios < 4.3)), ratios
     assert np.all(errors[-1] < 1e-4)  # N = 80: measured H 3.8e-5, sag 8.2e-5, reaction 1.1e-5
-    # the elastic terms matter: the inextensible catenary (2a·sinh(SPAN/2a) = L0) sags ~2 % less, far
+    # the elastic terms matter: the inextensible catenary (2a·sinh(SPAN/2a) = L0) sags 5.5 % less, far
     # outside these errors, so a law or lumping that dropped the stretch would fail here
     a = scipy.optimize.brentq(lambda a: 2 * a * math.sinh(SPAN / (2 * a)) - L0, 0.5, 100.0, xtol=1e-14)
     inextensible_sag = a * (math.cosh(SPAN / (2 * a)) - 1)

@@ -66,7 +66,9 @@ def _parser() -> argparse.ArgumentParser:
 def _overrides(args) -> list[str]:
     items = list(args.set)
     if args.until_rest:
-        items += ["numerics.until_rest=true"]
+        items.append("numerics.until_rest=true")
+        if args.t_end is None:  # coming to rest takes longer than the flight
+            items.append("numerics.t_end_s=30.0")
     if args.paper_numerics:
         items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6"]
     if args.integrator:

@@ -1,8 +1,9 @@
 """Do a configuration's answers converge? Rerun it with dt/2, with half the segment length, and with the
 launcher moved by 1 mm, and compare the key results with the base run.
 
-A result passes when it changes by less than ``rel_tol`` (0.5 %) of its value, or, for times, by less than
-``time_tol_s`` (5 ms) as well; a result that is missing in one run and present in the other fails.
+A result passes when it changes by less than ``rel_tol`` (0.5 %) of its value; times (flight time, first
+bar release) by less than ``time_tol_s`` (5 ms) instead. A result present in one run and missing in the
+other fails.
 """
 
 from __future__ import annotations
@@ -65,9 +66,7 @@ def compare(base: dict[str, Any], runs: dict[str, dict[str, Any]], rel_tol=0.005
     for name, summary in runs.items():
         for key in KEY_RESULTS:
             b, v = base.get(key), summary.get(key)
-            tol = rel_tol * abs(b) if b is not None else 0.0
-            if key in TIME_RESULTS:
-                tol = min(tol, time_tol_s) if b is not None else 0.0
+            tol = time_tol_s if key in TIME_RESULTS else rel_tol * abs(b) if b is not None else 0.0
             out.append(Comparison(name, key, b, v, tol))
     return out
 

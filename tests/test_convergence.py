@@ -1,0 +1,53 @@
+"""The convergence study: its comparison logic, and on a reduced prototype the early events converge."""
+
+from __future__ import annotations
+
+import pytest
+
+import rtns
+from rtns.analysis.convergence import compare, convergence_study, variants
+from rtns.cli import main
+
+
+def test_compare_uses_relative_and_time_tolerances():
+    base = {"flight_time_s": 2.0, "range_m": 40.0, "apex_m": 10.0, "first_bar_release_s": 0.2}
+    runs = {"a": {"flight_time_s": 2.004, "range_m": 40.3, "apex_m": 10.06, "first_bar_release_s": None}}
+    verdict = {c.key: c.passed for c in compare(base, runs)}
+    # 4 ms < 5 ms; 0.75 % > 0.5 %; 0.6 % > 0.5 %; a bar that no longer releases fails
+    assert verdict == {"flight_time_s": True, "range_m": False, "apex_m": False, "first_bar_release_s": False}
+
+
+def test_variants_refine_and_perturb():
+    config = rtns.load_config(preset="prototype")
+    named = variants(config, base_dt=4e-5)
+    assert named["dt/2"].numerics.dt_s == pytest.approx(2e-5)
+    refined = named["segment/2"]
+    assert refined.mesh.segment_length_m == pytest.approx(config.mesh.segment_length_m / 2)
+    assert refined.section("wire_rope").segment_length_m == pytest.approx(
+        config.section("wire_rope").segment_length_m / 2
+    )
+    assert named["launcher +1 mm y"].rocket.centroid_y_m == pytest.approx(config.rocket.centroid_y_m + 1e-3)
+
+
+@pytest.mark.slow
+def test_reduced_prototype_first_bar_release_converges():
+    """The pick-up of the first bar is the early event every refinement must agree on (MODEL_NOTES: payout
+    made it converge to < 1 ms); the run stops at 0.3 s, after it."""
+    config = rtns.load_config(
+        preset="prototype", overrides=["numerics.t_end_s=0.3", "numerics.stop_at_landing=false"]
+    )
+    base, runs, comparisons = convergence_study(config, rtns.simulate)
+    bar = [c for c in comparisons if c.key == "first_bar_release_s"]
+    assert len(bar) == 4
+    for c in bar:
+        assert c.passed, f"{c.variant}: first bar moved {c.change} s"
+    assert 0.15 < base["first_bar_release_s"] < 0.25
+
+
+def test_cli_convergence_reports(capsys):
+    code = main(["convergence", "--preset", "prototype", "--set", "numerics.t_end_s=0.05",
+                 "--set", "numerics.stop_at_landing=false"])
+    out = capsys.readouterr().out
+    assert "dt/2" in out and "segment/2" in out and "within tolerance" in out
+    # no landing and no bar release within 0.05 s: missing in every run, so nothing to disagree on
+    assert code == 0

@@ -1,0 +1,64 @@
+"""Full flights of the shipped presets (slow tier): the CLI writes complete, self-describing results, and the
+prototype's energy account closes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import rtns
+from rtns.cli import main
+
+FLIGHT_TESTS_TW = (0.197, 0.218)  # first-bar pull-out times of the six flight tests (flight_tests.json)
+
+
+@pytest.mark.slow
+def test_cli_writes_results_plots_and_summary(tmp_path):
+    out = tmp_path / "run"
+    assert main(["simulate", "--preset", "prototype", "--out", str(out), "--quiet"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"result.nc", "summary.json", "ballistic_curve.png", "rocket_states.png", "wire_rope_tension.png",
+            "deployment.png"} <= names
+    assert not any(n.endswith(".partial") for n in names)
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("flight_time_s", "range_m", "apex_m", "bar_release_times_s", "first_bar_release_s", "burnout_s",
+                "retaining_rope_taut_s", "max_speed_mps", "max_speed_time_s", "max_vx_mps", "max_vy_mps",
+                "max_wire_rope_tension_N", "max_wire_rope_tension_time_s", "integrator", "dt_s", "nodes",
+                "wall_time_s", "energy"):
+        assert key in summary
+    assert len(summary["bar_release_times_s"]) == 7
+    with xr.open_dataset(out / "result.nc") as ds:
+        assert ds.rocket_x.attrs["units"] == "m" and ds.tension.attrs["units"] == "N"
+        assert ds.node_x.dims == ("time", "node") and ds.tension.dims == ("time", "element")
+        assert np.all(np.diff(ds.time.values) > 0)
+        # the sampled flight ends at the landing: the last rocket height is at or just below the ground
+        assert ds.rocket_y.values[-1] <= 0.0 < ds.rocket_y.values[-2]
+        # the summary's extremes are taken every step, so they bound the 1 ms samples
+        assert summary["max_speed_mps"] >= float(ds.rocket_speed.max()) - 1e-9
+
+
+@pytest.mark.slow
+def test_prototype_energy_account_closes():
+    result = rtns.simulate(rtns.load_config(preset="prototype"))
+    energy = result.summary()["energy"]
+    assert abs(energy["residual_fraction_of_thrust_work"]) < 0.01
+    for term in ("hysteresis_dissipated_J", "damping_dissipated_J", "aerodynamic_dissipated_J",
+                 "payout_dissipated_J", "ground_dissipated_J"):
+        assert energy[term] >= 0.0, term
+    # the motor's work is F·(distance along the axis) ≈ 1176 N × the burn's path, tens of kJ
+    assert 1e4 < energy["thrust_work_J"] < 1176.0 * 60
+
+
+@pytest.mark.slow
+def test_paper_prototype_flies_and_releases_every_bar():
+    summary = rtns.simulate(rtns.load_config(preset="paper-prototype")).summary()
+    assert summary["stopped"] == "landed"
+    assert all(t is not None for t in summary["bar_release_times_s"])
+    assert np.all(np.diff(summary["bar_release_times_s"]) > 0)
+    assert summary["burnout_s"] == pytest.approx(1.8)
+    # the first bar moves once the 4 m of wire rope and transition are straight: the tests' 0.197-0.218 s
+    # within 40 ms (the paper's own model was 3-24 ms early)
+    assert FLIGHT_TESTS_TW[0] - 0.04 < summary["first_bar_release_s"] < FLIGHT_TESTS_TW[1] + 0.04
