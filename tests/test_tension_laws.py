@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 import rtns
-from chains import G, config, element_strain, hysteresis_law, node, numerics, segment
+from chains import config, element_strain, hysteresis_law, node, numerics, segment
 
 A = 0.37  # net belts, Table 1
 
@@ -16,7 +16,7 @@ def test_paper_hysteresis_branches_follow_the_sign_of_the_stretch_rate():
     # (loading branch), rebounds on the softer unloading branch, flies slack and falls back, three times in
     # 0.35 s. (Later it sticks: at a strain between mg/EA and mg/(a·EA) the loading branch pulls it up and
     # the unloading branch lets it fall, so the branch chatters every step and the mass creeps down at a
-    # rate proportional to dt, 5.6e-3·(mg/EA) per second per 1e-6 s of step; see the report.)
+    # rate proportional to dt: strain +5.5e-5 per second at dt = 1e-4, 5.6e-7 at 1e-6, mg/EA being 9.8e-4.)
     nodes = [node(0.0, 0.0, 0.0, fixed=True), node(mass, 0.0, -1.01 * rest, vy=-1.0)]
     result = rtns.simulate(config(nodes, [segment(ea, rest, hysteresis_law(A))],
                                   num=numerics(0.35, dt=1e-4, output_interval=1e-4)))
