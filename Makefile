@@ -1,7 +1,7 @@
 # One command to set up and simulate, one to test. Everything installs into .venv on first use.
 VENV ?= .venv
 PYTHON ?= python3
-PRESET ?= paper-prototype
+PRESET ?= prototype
 OUT ?= out/$(PRESET)
 
 .PHONY: run test bench clean
