@@ -136,9 +136,9 @@ def load_config(
     then dotted-path overrides, then validation."""
     if (source is None) == (preset is None):
         raise ConfigError("give a configuration file or a preset name (not both)")
-    if preset is not None:
-        source = preset_path(preset)
-    if isinstance(source, dict):
+    if preset is not None:  # presets ship no files: a relative path given with --set is the user's
+        data, base_dir = read_toml(preset_path(preset)), None
+    elif isinstance(source, dict):
         data, base_dir = source, None
     else:
         data, base_dir = read_toml(source), Path(source).resolve().parent

@@ -42,6 +42,8 @@ EVENT_STYLES = {  # event kind -> (legend label, colour)
     "burnout": ("burnout", "tab:orange"),
     "taut": ("retaining rope taut", "goldenrod"),
     "landed": ("rocket landed", "tab:brown"),
+    "rail": ("rocket left the launch rail", "tab:green"),
+    "rest": ("system at rest", "tab:gray"),
 }
 DPI = 120
 
@@ -52,11 +54,7 @@ DPI = 120
 def _event_kind(name: str) -> str:
     if name.startswith("supporting bar"):
         return "bar"
-    if name == "burnout":
-        return "burnout"
-    if name == "retaining rope taut":
-        return "taut"
-    return "landed"
+    return {label: kind for kind, (label, _) in EVENT_STYLES.items()}[name]
 
 
 def _mark_events(ax: Axes, result: Result) -> None:

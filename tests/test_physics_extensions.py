@@ -1,0 +1,844 @@
+"""Physics the paper lacks (model = "full"): tension law with load memory, material damping, aerodynamics,
+ground contact, payout from the container, launch rail, energy account, bad physics input, rest detection.
+
+Each test states a physical result that is known independently of rtns (a closed form, a conservation law,
+a classical formula) and checks the code against it with a tolerance whose reason is given beside it. Kernels
+are called directly where a full run would only blur the check; runs use small systems and short times.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import rtns
+from rtns.cli import main
+from rtns.config.schema import MemoryLaw, PaperHysteresisLaw
+from rtns.core import kinds
+from rtns.core.equations import P_AERO, P_DAMPING, P_ELASTIC, N_POWER, element_forces
+from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
+from rtns.physics.ground import ground_force
+from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, stored_energy, tension
+from rtns.simulate import make_model
+
+G = 9.80665
+
+
+# --- helpers ------------------------------------------------------------------------------------------------
+
+
+def memory_params(toe=0.01, n=None) -> tuple[float, ...]:
+    """The kernel's parameter row of a memory law, through the same mapping a configuration takes."""
+    law = MemoryLaw(toe_strain=toe) if n is None else MemoryLaw(toe_strain=toe, unloading_exponent=n)
+    law_id, row = law_arrays(law)
+    assert law_id == MEMORY
+    return tuple(float(v) for v in row)
+
+
+def backbone_closed(ea, toe, eps):
+    """First-loading curve written from its definition (independent of the kernel)."""
+    eps = np.asarray(eps, float)
+    return np.where(eps <= 0, 0.0, np.where(eps < toe, ea * eps**2 / (2 * toe), ea * (eps - toe / 2)))
+
+
+def backbone_integral(ea, toe, eps):
+    """∫0^ε T_b dε' in closed form: EA ε³/(6ε_t) in the toe, then EA[ε_t²/6 + (ε²−ε_t²)/2 − ε_t(ε−ε_t)/2]."""
+    if eps <= toe:
+        return ea * eps**3 / (6 * toe)
+    return ea * (toe**2 / 6 + (eps**2 - toe**2) / 2 - toe * (eps - toe) / 2)
+
+
+def cycle_dissipation(ea, toe, n, peak):
+    """Energy per unit rest length lost by loading virgin material to ε_p and unloading to slack:
+    ∫0^εp T_b dε − T_b(εp)·εp/(n+1)."""
+    return backbone_integral(ea, toe, peak) - float(backbone_closed(ea, toe, peak)) * peak / (n + 1)
+
+
+def drive(law_id, params, ea, path):
+    """Tensions along a prescribed strain path, with the peak strain updated as the integrator does (the
+    tension of a state uses the peak reached before it, then the peak takes the state's strain)."""
+    peak = 0.0
+    out = np.empty(len(path))
+    for k, eps in enumerate(path):
+        rate = 0.0 if k == 0 else (eps - path[k - 1])
+        out[k] = tension(law_id, params, ea, eps, rate, peak)
+        peak = max(peak, eps)
+    return out
+
+
+def loop_work(path, force):
+    """∮ T dε by the trapezoid rule along the path (positive: energy taken in by the element)."""
+    return float(np.sum(0.5 * (force[1:] + force[:-1]) * np.diff(path)))
+
+
+def toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + "}"
+    raise TypeError(value)
+
+
+def write_toml(path, data: dict):
+    """A configuration dict as TOML (every table inline: valid TOML, no writer package needed)."""
+    path.write_text("\n".join(f"{k} = {toml_value(v)}" for k, v in data.items()) + "\n")
+    return path
+
+
+def section(name, length, density, ea, **extra) -> dict:
+    """A line section with the given axial stiffness EA (N): area 1 mm², modulus EA/1e3 GPa."""
+    return dict(name=name, length_m=float(length), linear_density_kg_per_m=float(density), area_mm2=1.0,
+                modulus_GPa=ea / 1e3, **extra)
+
+
+def energy_of(result) -> dict:
+    return result.summary()["energy"]
+
+
+# --- 1. tension law with load memory ------------------------------------------------------------------------
+
+EA = 1.0e5
+TOE = 0.01
+N_FIG6 = MemoryLaw().unloading_exponent  # the schema's default, ln 10 / ln 3 rounded: 2.096
+
+
+def test_memory_law_is_continuous_and_ignores_the_sign_of_the_strain_rate():
+    p = memory_params(TOE)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        peak = rng.uniform(0.0, 0.08)
+        eps = rng.uniform(-0.01, 0.1)
+        # same strain and peak: the same tension whatever dl/dt (no branch switch at rest, unlike eq. 41)
+        assert tension(MEMORY, p, EA, eps, +1.0, peak) == tension(MEMORY, p, EA, eps, -1.0, peak)
+        assert tension(MEMORY, p, EA, eps, 0.0, peak) == tension(MEMORY, p, EA, eps, +1.0, peak)
+    # no jump where the curves meet: at the toe's end, at the peak (unloading curve = backbone there), at 0.
+    # Across ±δ (δ = 1e-9) a continuous curve changes by at most δ times its slopes there: EA on the backbone,
+    # n·T_b(ε_p)/ε_p (up to 1.9·EA here) at the top of the unloading curve; a jump would be ~T_b.
+    d = 1e-9
+    for peak in (0.004, TOE, 0.03, 0.06):
+        below = tension(MEMORY, p, EA, peak - d, -1.0, peak)
+        above = tension(MEMORY, p, EA, peak + d, +1.0, peak)
+        slopes = EA + p[1] * float(backbone_closed(EA, TOE, peak)) / peak
+        assert abs(above - below) <= 1.01 * slopes * d
+        assert tension(MEMORY, p, EA, peak, -1.0, peak) == pytest.approx(float(backbone_closed(EA, TOE, peak)),
+                                                                          rel=1e-14)
+    assert abs(tension(MEMORY, p, EA, TOE + d, 1.0, 0.0) - tension(MEMORY, p, EA, TOE - d, 1.0, 0.0)) <= 2 * EA * d
+    assert tension(MEMORY, p, EA, 1e-12, 1.0, 0.05) >= 0.0
+    assert tension(MEMORY, p, EA, -0.01, 1.0, 0.05) == 0.0  # slack: tension only
+    assert tension(MEMORY, p, EA, 0.0, 1.0, 0.05) == 0.0
+
+
+def test_memory_law_toe_slope_rises_from_zero_to_EA():
+    p = memory_params(TOE)
+
+    def slope(eps, h=1e-7):  # central difference on virgin material (peak 0: the backbone)
+        return (tension(MEMORY, p, EA, eps + h, 1.0, 0.0) - tension(MEMORY, p, EA, eps - h, 1.0, 0.0)) / (2 * h)
+
+    # quadratic toe: dT/dε = EA·ε/ε_t, exact for a central difference on a parabola (round-off ~1e-6 rel.)
+    assert slope(2e-7) / EA < 1e-4  # → 0 at zero strain
+    for eps in (0.001, 0.005, 0.009):
+        assert slope(eps) == pytest.approx(EA * eps / TOE, rel=1e-6)
+    for eps in (0.0101, 0.02, 0.1):  # linear beyond the toe: slope EA
+        assert slope(eps) == pytest.approx(EA, rel=1e-6)
+    # and the backbone itself is the closed form (offset ε_t/2 beyond the toe)
+    eps = np.linspace(-0.01, 0.1, 111)
+    kernel = np.array([tension(MEMORY, p, EA, e, 1.0, 0.0) for e in eps])
+    np.testing.assert_allclose(kernel, backbone_closed(EA, TOE, eps), rtol=1e-13, atol=1e-9)
+
+
+def test_memory_law_figure6_cycles_one_tenth_at_one_third_and_back_on_the_backbone():
+    p = memory_params(TOE)
+    n = p[1]
+    assert n == pytest.approx(math.log(10) / math.log(3), abs=1e-3)
+    # Figure 6: load–unload cycles to increasing peaks, each from slack
+    peaks = (0.005, 0.02, 0.04, 0.06)  # the first stays inside the toe
+    legs = 4001
+    path = np.concatenate([np.concatenate([np.linspace(0, ep, legs), np.linspace(ep, 0, legs)[1:]])
+                           for ep in peaks])
+    force = drive(MEMORY, p, EA, path)
+    start = 0
+    previous_peak = 0.0
+    for ep in peaks:
+        load = slice(start, start + legs)
+        unload = slice(start + legs - 1, start + 2 * legs - 1)
+        eps_l, t_l = path[load], force[load]
+        eps_u, t_u = path[unload], force[unload]
+        t_peak = float(backbone_closed(EA, TOE, ep))
+        # reloading: the previous unloading curve up to the previous peak, then the backbone (to round-off)
+        old = eps_l <= previous_peak
+        if previous_peak > 0:
+            t_prev = float(backbone_closed(EA, TOE, previous_peak))
+            np.testing.assert_allclose(t_l[old], t_prev * (eps_l[old] / previous_peak) ** n, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(t_l[~old], backbone_closed(EA, TOE, eps_l[~old]), rtol=1e-12, atol=1e-9)
+        assert t_l[-1] == pytest.approx(t_peak, rel=1e-12)  # back on the backbone at ε_p
+        # unloading: T_peak·(ε/ε_p)^n, a tenth of the peak tension at a third of the peak strain
+        np.testing.assert_allclose(t_u, t_peak * (eps_u / ep) ** n, rtol=1e-12, atol=1e-9)
+        assert tension(MEMORY, p, EA, ep / 3, -1.0, ep) / t_peak == pytest.approx(0.1, abs=2e-4)  # 3^-2.096
+        # the cycle's dissipation: the loop integral against the closed form (trapezoid error ~ h² ~ 1e-7 rel.)
+        work = loop_work(path[start : start + 2 * legs - 1], force[start : start + 2 * legs - 1])
+        expected = cycle_dissipation(EA, TOE, n, ep) - cycle_dissipation(EA, TOE, n, previous_peak)
+        assert work == pytest.approx(expected, rel=1e-5)
+        assert work > 0
+        start += 2 * legs - 1
+        previous_peak = ep
+    # the first cycle from virgin material is exactly ∫T_b − T_b(εp)εp/(n+1); check it on its own too
+    first = np.concatenate([np.linspace(0, 0.03, legs), np.linspace(0.03, 0, legs)[1:]])
+    assert loop_work(first, drive(MEMORY, p, EA, first)) == pytest.approx(
+        backbone_integral(EA, TOE, 0.03) - EA * (0.03 - TOE / 2) * 0.03 / (n + 1), rel=1e-5
+    )
+    # a cycle below the peak already reached loses nothing: reloading retraces the unloading curve
+    sub = np.concatenate([np.linspace(0, 0.05, legs), np.linspace(0.05, 0.0, legs)[1:],
+                          np.linspace(0.0, 0.04, legs)[1:], np.linspace(0.04, 0.0, legs)[1:]])
+    f = drive(MEMORY, p, EA, sub)
+    second = slice(2 * legs - 2, None)
+    assert abs(loop_work(sub[second], f[second])) < 1e-9 * EA * 0.05**2
+
+
+def test_memory_law_stored_energy_is_the_area_under_the_unloading_curve():
+    p = memory_params(TOE)
+    n = p[1]
+    cases = [  # (strain, peak before this state, rest length)
+        (0.03, 0.05, 0.4), (0.05, 0.05, 0.25), (0.004, 0.008, 1.0), (0.006, 0.003, 0.5),  # last: new peak
+        (0.02, 0.0, 0.3), (-0.01, 0.04, 0.2), (0.0, 0.0, 0.2),
+    ]
+    strain = np.array([c[0] for c in cases])
+    peak = np.array([c[1] for c in cases])
+    rest = np.array([c[2] for c in cases])
+    m = len(cases)
+    law_id = np.full(m, MEMORY)
+    params = np.tile(np.array(p), (m, 1))
+    stiffness = np.full(m, EA)
+    energy = stored_energy(law_id, params, stiffness, rest, strain, peak)
+    for k, (eps, pk, l0) in enumerate(cases):
+        top = max(pk, eps)  # the present strain counts towards the peak
+        if eps <= 0:
+            assert energy[k] == 0.0
+            continue
+        grid = np.linspace(0.0, eps, 20001)
+        unloading = np.array([tension(MEMORY, p, EA, e, -1.0, top) for e in grid])
+        numeric = l0 * float(np.sum(0.5 * (unloading[1:] + unloading[:-1]) * np.diff(grid)))
+        assert energy[k] == pytest.approx(numeric, rel=1e-6)  # trapezoid error ~ (1/20000)² relative
+        assert energy[k] == pytest.approx(l0 * float(backbone_closed(EA, TOE, top)) * top / (n + 1)
+                                          * (eps / top) ** (n + 1), rel=1e-12)
+    # linear and eq. (41) elements: ½EAε²l0 (the loading branch)
+    lin = stored_energy(np.array([LINEAR, PAPER_HYSTERESIS]), np.zeros((2, 4)), np.full(2, EA), np.full(2, 0.5),
+                        np.array([0.02, 0.02]), np.zeros(2))
+    np.testing.assert_allclose(lin, 0.5 * EA * 0.02**2 * 0.5, rtol=1e-14)
+
+
+def rocket_on_one_element(law: dict, *, zeta=0.0, f_ref=10.0, f_sys=10.0, strain_static=0.01, t_end=0.5,
+                          rocket_mass=10.0, length=1.0, density=0.1):
+    """A rocket, no gravity, towing one element from its tail to a fixing point straight behind: along the
+    axis, so no moment; node 0 rides with the rocket, node 1 is fixed: an exact one-degree-of-freedom
+    oscillator of mass M + ½ρL and stiffness EA/L. A constant thrust F = EA·ε_s from rest at zero strain is
+    a step load: the strain overshoots to 2ε_s undamped, exp(−πζ/√(1−ζ²)) less with damping ratio ζ."""
+    md = 0.5 * density * length
+    ea = (2 * math.pi * f_sys) ** 2 * (rocket_mass + md) * length
+    data = dict(
+        model="full", name="one-element",
+        rocket=dict(mass_kg=rocket_mass, moment_of_inertia_kg_m2=1.0, centroid_to_tail_m=0.25, launch_angle_deg=0.0,
+                    centroid_x_m=0.0, centroid_y_m=1.0),
+        thrust=dict(kind="constant", thrust_N=strain_static * ea, burn_time_s=10.0),
+        environment=dict(gravity_mps2=0.0),
+        sections=[section("line", length, density, ea, segment_length_m=length, tension_law=law,
+                          damping_ratio=zeta, damping_reference_frequency_hz=f_ref)],
+        fixing_point=dict(x_m=-0.25 - length, y_m=1.0),
+        numerics=dict(t_end_s=t_end, output_interval_s=1e-4, stop_at_landing=False),
+    )
+    return rtns.load_config(data), ea
+
+
+def test_memory_law_run_books_the_cycle_area_as_hysteresis():
+    # step load on the one-element oscillator: the first stretch follows the backbone to a peak ε_p, every
+    # later swing stays on the elastic unloading curve, so the run dissipates exactly l0·[∫T_b − T_b εp/(n+1)]
+    cfg, ea = rocket_on_one_element({"kind": "memory", "toe_strain": 0.01}, strain_static=0.02)
+    result = rtns.simulate(cfg)
+    ds = result.dataset
+    strain = (ds.rocket_x.values - ds.rocket_x.values[0]) / 1.0
+    peak = float(strain.max())  # sampled every 0.1 ms, ω = 63 /s: the sampled peak is low by ~(ωΔt)²/2 = 2e-5
+    expected = 1.0 * cycle_dissipation(ea, 0.01, N_FIG6, peak)
+    e = energy_of(result)
+    assert e["hysteresis_dissipated_J"] == pytest.approx(expected, rel=1e-3)
+    assert abs(e["residual_fraction_of_thrust_work"]) < 1e-6  # RK4 at 1e-4 s on a 0.1 s period
+    # the backbone carried it past the linear law's 2ε_s peak: the toe makes the first loading softer
+    assert peak > 2 * 0.02
+
+
+# --- 2. the paper's hysteresis law (eq. 41) -----------------------------------------------------------------
+
+
+def test_paper_hysteresis_law_branches():
+    law_id, row = law_arrays(PaperHysteresisLaw(hysteresis_coefficient=0.37))
+    assert law_id == PAPER_HYSTERESIS
+    p = tuple(float(v) for v in row)
+    for eps in (1e-6, 0.01, 0.05):
+        assert tension(law_id, p, EA, eps, +0.3, 0.0) == pytest.approx(EA * eps, rel=1e-15)  # stretching
+        assert tension(law_id, p, EA, eps, 0.0, 0.0) == pytest.approx(EA * eps, rel=1e-15)  # dl/dt ≥ 0
+        assert tension(law_id, p, EA, eps, -0.3, 0.0) == pytest.approx(0.37 * EA * eps, rel=1e-15)  # contracting
+        assert tension(law_id, p, EA, eps, -0.3, 1.0) == pytest.approx(0.37 * EA * eps, rel=1e-15)  # no memory
+    for rate in (-1.0, 0.0, 1.0):
+        assert tension(law_id, p, EA, -0.02, rate, 0.0) == 0.0  # slack
+        assert tension(LINEAR, (0.0,) * 4, EA, -0.02, rate, 0.0) == 0.0
+    assert tension(LINEAR, (0.0,) * 4, EA, 0.02, -1.0, 0.0) == pytest.approx(EA * 0.02, rel=1e-15)
+
+
+# --- 3. material damping ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("zeta", "f_sys"), [(0.0, 10.0), (0.1, 10.0), (0.3, 10.0), (0.1, 20.0)])
+def test_material_damping_ratio_from_the_step_response_overshoot(zeta, f_sys):
+    # damping_ratio ζ is stated at the reference frequency (10 Hz here); stiffness-proportional damping
+    # (T_d = β·EA·dε/dt, β = 2ζ/ω_ref) gives ζ·f/f_ref at another frequency: 0.2 at 20 Hz.
+    cfg, ea = rocket_on_one_element({"kind": "linear"}, zeta=zeta, f_ref=10.0, f_sys=f_sys)
+    result = rtns.simulate(cfg)
+    ds = result.dataset
+    strain = ds.rocket_x.values - ds.rocket_x.values[0]  # L = 1 m
+    overshoot = strain.max() / 0.01 - 1.0
+    expected_zeta = zeta * f_sys / 10.0
+    if expected_zeta == 0:
+        assert overshoot == pytest.approx(1.0, abs=1e-4)  # 2ε_s, sampled at ωΔt ≤ 0.013 rad
+    else:
+        measured = -math.log(overshoot) / math.sqrt(math.pi**2 + math.log(overshoot) ** 2)
+        # measured 1.000014 ζ at 0.1; tolerance 1e-3 covers the peak's sampling, (ωΔt)²/2 ≈ 1e-4 of the amplitude
+        assert measured == pytest.approx(expected_zeta, rel=1e-3)
+    e = energy_of(result)
+    assert e["damping_dissipated_J"] >= 0.0
+    assert abs(e["residual_fraction_of_thrust_work"]) < 1e-6
+    if zeta == 0.3:
+        # after 0.5 s (e^{-ζωt} = 8e-5) the step load has lost ½F²/k of its work F·x_s to damping
+        k = ea / 1.0
+        assert e["damping_dissipated_J"] == pytest.approx(0.5 * (0.01 * ea) ** 2 / k, rel=1e-3)
+    # the sampled tension is EA·ε + β·EA·ε̇ while taut (the element's rate is the rocket's x-velocity here)
+    beta = 2 * zeta / (2 * math.pi * 10.0)
+    taut = strain > 1e-4
+    np.testing.assert_allclose(ds.tension.values[taut, 0],
+                               ea * strain[taut] + beta * ea * ds.rocket_vx.values[taut], rtol=1e-9, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def two_node_model():
+    """The kernels' Model of a two-node chain (node 0 fixed, node 1 free), fields replaced per test."""
+    data = dict(model="full",
+                chain=dict(nodes=[dict(mass_kg=0.0, x_m=0.0, y_m=0.0, fixed=True), dict(mass_kg=2.0, x_m=1.0, y_m=0.0)],
+                           segments=[dict(ea_N=EA, rest_length_m=1.0)]),
+                environment=dict(gravity_mps2=0.0), numerics=dict(t_end_s=0.1))
+    cfg = rtns.load_config(data)
+    system = rtns.build_system(cfg)
+    return make_model(cfg, system), system
+
+
+def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0):
+    n = len(pos)
+    node_force = np.zeros((n, 2))
+    t = np.zeros(n - 1)
+    s = np.zeros(n - 1)
+    power = np.zeros(N_POWER)
+    element_forces(model, np.asarray(pos, float), np.asarray(vel, float), np.asarray(kind, dtype=np.int64),
+                   np.full(n - 1, peak), node_force, t, s, power)
+    return node_force, t, power
+
+
+def test_damping_in_the_element_loop_adds_beta_EA_rate_and_never_pushes(two_node_model):
+    model, _ = two_node_model
+    beta = 2 * 0.1 / (2 * math.pi * 75.0)
+    model = model._replace(damping_time=np.array([beta]))
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        eps = rng.uniform(-0.02, 0.02)
+        vx = rng.uniform(-100.0, 100.0)
+        force, t, power = run_element_forces(model, [[0, 0], [1 + eps, 0]], [[0, 0], [vx, 0]])
+        if eps > 0:
+            expected = max(0.0, EA * eps + beta * EA * vx)  # l0 = 1: dε/dt = vx
+        else:
+            expected = 0.0  # slack: no damping either
+        assert t[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
+        assert t[0] >= 0.0
+        assert force[1, 0] == pytest.approx(-expected, rel=1e-12, abs=1e-9)  # pulls the free node back
+        # the damping force's power on the element is never positive (it dissipates), the elastic one is EAε·ε̇
+        assert power[P_DAMPING] <= 1e-12
+        assert power[P_ELASTIC] == pytest.approx(EA * max(eps, 0.0) * vx, rel=1e-12, abs=1e-9)
+        assert power[P_DAMPING] == pytest.approx(-(expected - EA * max(eps, 0.0)) * vx, rel=1e-9, abs=1e-9)
+
+
+# --- 4. aerodynamics ----------------------------------------------------------------------------------------
+
+RHO = 1.225
+D = 0.075
+S = math.pi * D**2 / 4
+CA, CNA, XCP = 0.5, 10.0, 0.10
+
+
+def aero(theta, omega, vx, vy, wind=0.0, c_mq=0.0, xcp=XCP):
+    return rocket_aerodynamics(theta, omega, vx, vy, wind, 0.5 * RHO, S, D, CA, CNA, xcp, c_mq)
+
+
+def test_rocket_axial_drag_opposes_axial_motion_with_half_rho_S_CA_v2():
+    for theta in (0.0, 0.3, -0.7, 2.0):
+        for v in (5.0, 40.0):
+            c, s = math.cos(theta), math.sin(theta)
+            fx, fy, m = aero(theta, 0.0, v * c, v * s)
+            # along the axis, backwards, no normal force and no moment at zero angle of attack
+            assert fx == pytest.approx(-0.5 * RHO * S * CA * v**2 * c, rel=1e-12, abs=1e-12)
+            assert fy == pytest.approx(-0.5 * RHO * S * CA * v**2 * s, rel=1e-12, abs=1e-12)
+            assert m == pytest.approx(0.0, abs=1e-12)
+    # flying backwards the drag still opposes the motion
+    fx, _, _ = aero(0.0, 0.0, -10.0, 0.0)
+    assert fx == pytest.approx(+0.5 * RHO * S * CA * 100.0, rel=1e-12)
+
+
+def test_rocket_normal_force_at_angle_of_attack_gives_a_restoring_moment():
+    v = 30.0
+    for alpha_deg in (2.0, 5.0, 15.0):
+        alpha = math.radians(alpha_deg)
+        # velocity along +x, nose pitched up by α above it
+        fx, fy, m = aero(alpha, 0.0, v, 0.0)
+        normal = 0.5 * RHO * S * CNA * v**2 * math.sin(alpha)  # C_N = C_Nα sin α on |v|²
+        axial = 0.5 * RHO * S * CA * v**2 * math.cos(alpha)
+        # normal force along the body normal (−sin θ, cos θ): lift up; axial drag along −axis
+        assert fy == pytest.approx(normal * math.cos(alpha) - axial * math.sin(alpha), rel=1e-12)
+        assert fx == pytest.approx(-normal * math.sin(alpha) - axial * math.cos(alpha), rel=1e-12)
+        assert m == pytest.approx(-XCP * normal, rel=1e-12)  # nose-down: restoring, x_cp > 0 is stable
+        assert m < 0
+        # the same attitude below the velocity turns the moment round; a CP ahead of the centroid destabilises
+        assert aero(-alpha, 0.0, v, 0.0)[2] == pytest.approx(-m, rel=1e-12)
+        assert aero(alpha, 0.0, v, 0.0, xcp=-XCP)[2] > 0
+
+
+def test_rocket_pitch_rate_is_damped_at_zero_angle_of_attack():
+    v, omega = 30.0, 2.0  # rad/s; the CP moves at x_cp·ω = 0.2 m/s across the axis
+    _, fy, m = aero(0.0, omega, v, 0.0)
+    cp_speed = math.hypot(v, XCP * omega)
+    expected = -0.5 * RHO * S * CNA * cp_speed * XCP**2 * omega  # fins' damping: −½ρSC_Nα|v_cp| x_cp² ω
+    assert m == pytest.approx(expected, rel=1e-12)
+    assert m < 0 and aero(0.0, -omega, v, 0.0)[2] > 0  # opposes the rate either way
+    assert fy == pytest.approx(0.5 * RHO * S * CNA * cp_speed * XCP * omega, rel=1e-12)  # the CP's lift
+    # the body's C_mq adds ¼ρ|v|S d² C_mq ω (the standard M = ½ρv²Sd·C_mq·ωd/(2v))
+    c_mq = -20.0
+    extra = aero(0.0, omega, v, 0.0, c_mq=c_mq)[2] - m
+    assert extra == pytest.approx(0.25 * RHO * v * S * D**2 * c_mq * omega, rel=1e-12)
+
+
+def test_rocket_aerodynamics_dissipates_in_still_air_and_is_frame_independent():
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        theta, omega = rng.uniform(-math.pi, math.pi), rng.uniform(-20, 20)
+        vx, vy = rng.uniform(-50, 50, size=2)
+        fx, fy, m = aero(theta, omega, vx, vy, c_mq=-5.0)
+        # F·v_C + M·ω = F_axial·v_axial + F_normal·v_cp,normal + C_mq term: each ≤ 0 in still air
+        assert fx * vx + fy * vy + m * omega <= 1e-12
+        # rotating the whole scene by φ rotates the force and leaves the moment
+        phi = rng.uniform(-math.pi, math.pi)
+        c, s = math.cos(phi), math.sin(phi)
+        gx, gy, gm = aero(theta + phi, omega, c * vx - s * vy, s * vx + c * vy, c_mq=-5.0)
+        assert gx == pytest.approx(c * fx - s * fy, rel=1e-9, abs=1e-9)
+        assert gy == pytest.approx(s * fx + c * fy, rel=1e-9, abs=1e-9)
+        assert gm == pytest.approx(m, rel=1e-9, abs=1e-9)
+    # only the air velocity counts: a rocket at rest in a 10 m/s wind feels what one flying at −10 m/s does
+    assert aero(0.3, 0.0, 0.0, 0.0, wind=10.0) == pytest.approx(aero(0.3, 0.0, -10.0, 0.0), rel=1e-14)
+
+
+def test_wind_profile_power_law_and_none_below_ground():
+    u, href, alpha = 8.0, 10.0, 0.14
+    for y in (0.5, 2.0, 10.0, 40.0):
+        assert wind_at(y, u, href, alpha) == pytest.approx(u * (y / href) ** alpha, rel=1e-14)
+    assert wind_at(10.0, u, href, alpha) == pytest.approx(u, rel=1e-15)  # u_ref at the reference height
+    assert wind_at(1e-9, u, href, 0.0) == u  # α = 0: constant, however low
+    for y in (0.0, -0.01):
+        assert wind_at(y, u, href, alpha) == 0.0
+        assert wind_at(y, u, href, 0.0) == 0.0
+
+
+def test_line_drag_normal_and_tangential():
+    half_rho = 0.5 * RHO
+    cn_w, ct_w, length = 1.2 * 0.01, 0.016 * 0.01, 0.5  # C_n·w, C_t·w of a 10 mm rope; 0.5 m element
+    v = 12.0
+    # broadside: ½ρ C_n w l v² against the motion, nothing along the element
+    fx, fy = line_drag(1.0, 0.0, length, 0.0, v, half_rho, cn_w, ct_w)
+    assert fx == pytest.approx(0.0, abs=1e-15)
+    assert fy == pytest.approx(-half_rho * cn_w * length * v**2, rel=1e-14)
+    # lengthwise: ½ρ C_t w l v², small
+    fx, fy = line_drag(1.0, 0.0, length, v, 0.0, half_rho, cn_w, ct_w)
+    assert fx == pytest.approx(-half_rho * ct_w * length * v**2, rel=1e-14)
+    assert fy == pytest.approx(0.0, abs=1e-15)
+    assert abs(fx) < 0.02 * half_rho * cn_w * length * v**2
+    # oblique (element at 30°, flow at −40°): independent components on the normal and tangential speeds
+    ux, uy = math.cos(math.radians(30)), math.sin(math.radians(30))
+    rvx, rvy = v * math.cos(math.radians(-40)), v * math.sin(math.radians(-40))
+    vt = rvx * ux + rvy * uy
+    vn = -rvx * uy + rvy * ux
+    fx, fy = line_drag(ux, uy, length, rvx, rvy, half_rho, cn_w, ct_w)
+    ft = -half_rho * ct_w * length * abs(vt) * vt
+    fn = -half_rho * cn_w * length * abs(vn) * vn
+    assert fx == pytest.approx(ft * ux - fn * uy, rel=1e-12)
+    assert fy == pytest.approx(ft * uy + fn * ux, rel=1e-12)
+    # a bar's point drag
+    bx, by = quadratic_drag(half_rho * 0.054, 3.0, -4.0)
+    assert (bx, by) == pytest.approx((-half_rho * 0.054 * 5.0 * 3.0, half_rho * 0.054 * 5.0 * 4.0), rel=1e-14)
+
+
+def test_line_drag_in_the_element_loop_is_shared_by_both_nodes(two_node_model):
+    model, _ = two_node_model
+    cn_w, ct_w = 2.0 * 0.2, 0.02 * 0.2
+    model = model._replace(air_density=RHO, drag_normal_width=np.array([cn_w]), drag_tangential_width=np.array([ct_w]),
+                           wind=(5.0, 10.0, 0.0))
+    # a 1 m element at rest length (no tension) moving broadside at 10 m/s up through a 5 m/s wind, 3 m up
+    pos = [[0.0, 3.0], [1.0, 3.0]]
+    vel = [[0.0, 10.0], [0.0, 10.0]]
+    force, t, power = run_element_forces(model, pos, vel, kind=(kinds.FREE, kinds.FREE))
+    assert t[0] == 0.0
+    rel = np.array([-5.0, 10.0])  # air velocity relative to the element: its own minus the wind
+    fn = -0.5 * RHO * cn_w * 1.0 * abs(rel[1]) * rel[1]
+    ft = -0.5 * RHO * ct_w * 1.0 * abs(rel[0]) * rel[0]
+    np.testing.assert_allclose(force, [[ft / 2, fn / 2], [ft / 2, fn / 2]], rtol=1e-12)
+    assert power[P_AERO] == pytest.approx(fn * 10.0, rel=1e-12)  # F·v of the element (the wind's push is along x)
+
+
+# --- 5. ground contact --------------------------------------------------------------------------------------
+
+
+def ground_chain(vx, y0, *, mu=0.5, t_end=0.6, f=30.0):
+    """Two free nodes joined by a slack element (rest 3 m, 1 m apart: never taut), with ground contact."""
+    nodes = [dict(mass_kg=1.0, x_m=0.0, y_m=y0, vx_mps=vx), dict(mass_kg=3.0, x_m=-1.0, y_m=y0, vx_mps=vx)]
+    data = dict(model="full", name="ground",
+                chain=dict(nodes=nodes, segments=[dict(ea_N=1e4, rest_length_m=3.0)]),
+                ground=dict(contact_frequency_hz=f, damping_ratio=0.7, friction_coefficient=mu, slip_speed_mps=0.05),
+                numerics=dict(t_end_s=t_end, output_interval_s=1e-3, stop_at_landing=False))
+    return rtns.load_config(data)
+
+
+def test_ground_resting_nodes_sink_g_over_omega_squared_whatever_their_mass():
+    result = rtns.simulate(ground_chain(0.0, 0.0, t_end=0.5))
+    sink = G / (2 * math.pi * 30.0) ** 2  # 0.276 mm
+    y = result.dataset.node_y.values
+    # 0.5 s = 15 periods at ζ = 0.7: settled to round-off
+    np.testing.assert_allclose(y[-1], -sink, rtol=1e-6)
+    assert y.min() > -1.2 * sink  # ζ = 0.7: overshoot e^{-πζ/√(1−ζ²)} = 4.6 %
+    assert np.all(y <= 1e-12)  # dropped from y = 0 with no speed: never lifts off
+
+
+def test_ground_friction_decelerates_a_sliding_node_at_mu_g_and_stops_it():
+    sink = G / (2 * math.pi * 30.0) ** 2
+    mu, v0 = 0.5, 2.0
+    result = rtns.simulate(ground_chain(v0, -sink, mu=mu))
+    ds = result.dataset
+    t, vx, x = ds.time.values, ds.node_vx.values, ds.node_x.values
+    for i in range(2):  # 1 kg and 3 kg: the same deceleration
+        sliding = vx[:, i] > 0.5  # tanh(v/0.05) = 1 − 4e-9 here: full Coulomb friction
+        slope = np.polyfit(t[sliding], vx[sliding, i], 1)[0]
+        assert slope == pytest.approx(-mu * G, rel=1e-4)
+        # stops, having slid v0²/(2μg) = 0.408 m; the tanh regularisation lets it creep ~v_reg²/(μg) = 0.5 mm more
+        assert abs(vx[-1, i]) < 1e-3
+        assert x[-1, i] - x[0, i] == pytest.approx(v0**2 / (2 * mu * G), abs=2e-3)
+    e = energy_of(result)
+    assert e["ground_dissipated_J"] == pytest.approx(0.5 * 4.0 * v0**2, rel=1e-6)  # all the kinetic energy
+    assert abs(e["residual_J"]) < 1e-6
+
+
+def test_ground_normal_force_never_pulls_down_and_friction_opposes_sliding():
+    k, c = (2 * math.pi * 30) ** 2, 4 * math.pi * 30 * 0.7
+    rng = np.random.default_rng(5)
+    for _ in range(500):
+        y, vx, vy = rng.uniform(-0.01, 0.01), rng.uniform(-3, 3), rng.uniform(-20, 20)
+        fx, fy = ground_force(y, vx, vy, 2.0, k, c, 0.5, 0.05)
+        assert fy >= 0.0
+        if y >= 0:
+            assert fx == 0.0 and fy == 0.0
+        else:
+            assert fy == pytest.approx(max(0.0, 2.0 * (-k * y - c * vy)), rel=1e-12, abs=1e-12)
+            assert fx * vx <= 0.0 and abs(fx) <= 0.5 * fy + 1e-12
+    # leaving the ground fast from just below it: the damper would pull, the contact gives nothing
+    assert ground_force(-1e-4, 0.0, 5.0, 2.0, k, c, 0.5, 0.05) == (0.0, 0.0)
+
+
+# --- 6. payout from the container ---------------------------------------------------------------------------
+
+LAMBDA, HOLD, V0, SEG = 0.5, 50.0, 20.0, 0.25
+
+
+def payout_config(*, zeta=0.0, dt=None, law="linear"):
+    """A 1000 kg rocket coasting at 20 m/s (no gravity, no thrust) pulls an 8 m rope (λ = 0.5 kg/m, 0.25 m
+    segments, EA = 1e5 N) out of a container whose mouth is one segment behind the tail, so every node enters
+    the line at the line's speed (no initial snatch); a 0.5 m anchor section goes on to the fixing point.
+    Over 0.3 s the rocket pays out 6 m and slows by only 0.4 %."""
+    ea = 1e5
+    mouth_x = 0.75 - SEG  # the tail is at x = 1.0 − 0.25
+    numerics = dict(t_end_s=0.3, output_interval_s=1e-4, stop_at_landing=False)
+    if dt is not None:
+        numerics["dt_s"] = dt
+    data = dict(
+        model="full", name="payout",
+        rocket=dict(mass_kg=1000.0, moment_of_inertia_kg_m2=1000.0, centroid_to_tail_m=0.25, launch_angle_deg=0.0,
+                    centroid_x_m=1.0, centroid_y_m=1.0, initial_velocity_x_mps=V0),
+        environment=dict(gravity_mps2=0.0),
+        mesh=dict(segment_length_m=SEG),
+        sections=[section("rope", 8.0, LAMBDA, ea, tension_law={"kind": law}, damping_ratio=zeta,
+                          damping_reference_frequency_hz=200.0),
+                  section("anchor", 0.5, LAMBDA, ea, segment_length_m=0.5)],
+        stowage=dict(sections=["rope"], mouth_x_m=mouth_x, mouth_y_m=1.0, holding_force_N=HOLD),
+        fixing_point=dict(x_m=mouth_x - 0.5, y_m=1.0),
+        numerics=numerics,
+    )
+    return rtns.load_config(data)
+
+
+@pytest.fixture(scope="module")
+def payout_run():
+    return rtns.simulate(payout_config())
+
+
+def test_payout_tension_at_the_rocket_is_holding_force_plus_lambda_v2(payout_run):
+    ds = payout_run.dataset
+    t, v = ds.time.values, ds.rocket_vx.values
+    tow = ds.tension.values[:, 0]  # the element at the rocket's tail
+    window = t > 0.05  # after the first few nodes, i.e. a line that has settled into steady payout
+    expected = HOLD + LAMBDA * v[window] ** 2  # ≈ 250 N; the line's mass × dv/dt adds < 1 N
+    # measured 0.998 at this step (0.993 as dt → 0): each entering node is paid out at the speed of the last
+    # free node, which lags the line while the hold-back decelerates it, so the mean sits just below λV²;
+    # the tension itself rings by ±100 N at every entry, hence a mean over 250 ms (20 entries) and 1.5 %
+    assert tow[window].mean() / expected.mean() == pytest.approx(1.0, abs=0.015)
+
+
+def test_payout_releases_stowed_nodes_in_order_at_the_line_speed(payout_run):
+    ds = payout_run.dataset
+    release = ds.release_time.values
+    sections = ds.node_section.values
+    rope = np.flatnonzero(sections == "rope")
+    stowed_at_start = rope[1:]  # node 1 (at the mouth) to the rope's last node
+    entered = release[stowed_at_start]
+    entered = entered[np.isfinite(entered)]
+    assert entered.size >= 20  # 6 m at 0.25 m
+    assert np.all(np.diff(entered) > 0)  # strictly in order from the rocket
+    assert np.all(np.isnan(release[stowed_at_start][entered.size:]))  # and none out of turn
+    # one segment every l0/V = 12.5 ms (the rocket slows by 0.4 %; the step is 0.1 ms)
+    np.testing.assert_allclose(np.diff(entered), SEG / ds.rocket_vx.values.mean(), atol=2e-4)
+    # stowed nodes wait at the mouth, at rest, until their turn
+    waiting = ds.node_vx.values[:, stowed_at_start[-1]]
+    assert np.all(waiting == 0.0)
+
+
+def test_payout_momentum_and_energy_balance(payout_run):
+    ds = payout_run.dataset
+    t = ds.time.values
+    m = ds.node_mass.values
+    p = 1000.0 * ds.rocket_vx.values + (m * ds.node_vx.values).sum(axis=1)
+    # The container takes momentum only through the holding force; the λv² hold-back on the last free node
+    # and the momentum m·v given to each entering node cancel node by node, so P0 − H·t − P(t) stays within
+    # one node's momentum (m·V = 2.5 N·s) of zero: between entries the hold-back has acted, the entry not yet.
+    node_momentum = LAMBDA * SEG * V0
+    deficit = p[0] - HOLD * t - p
+    assert deficit.max() <= 1.2 * node_momentum
+    assert deficit.min() >= -0.2 * node_momentum
+    # energy: per metre paid out the hold-back does H + λV² of work and the node gets ½λV² of kinetic
+    # energy, so H + ½λV² is lost (the classical inelastic pick-up loses half of λV²)
+    v = ds.rocket_vx.values
+    lost = np.trapezoid((HOLD + 0.5 * LAMBDA * v**2) * v, t)
+    e = energy_of(payout_run)
+    assert e["payout_dissipated_J"] == pytest.approx(lost, rel=0.02)  # measured −0.6 % (the lag above)
+    assert abs(e["residual_J"]) < 1e-3 * e["payout_dissipated_J"]
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG: the element from the last free node to the first stowed node gets elastic and damping tension from "
+    "the within-step overshoot past its rest length (pay_out only runs at step starts, RK4 stages see d > l0 "
+    "while the stowed node is still held at the mouth), so results depend on dt: with damping the tension at "
+    "the rocket is 4 % high and the container absorbs extra momentum; a linear law books 'hysteresis'"))
+def test_payout_element_carries_no_load_besides_the_hold_back():
+    result = rtns.simulate(payout_config(zeta=0.1))  # the default (stable-step) dt = 1e-4 s
+    ds = result.dataset
+    t, v = ds.time.values, ds.rocket_vx.values
+    window = t > 0.05
+    ratio = ds.tension.values[window, 0].mean() / (HOLD + LAMBDA * v[window] ** 2).mean()
+    m = ds.node_mass.values
+    p = 1000.0 * v + (m * ds.node_vx.values).sum(axis=1)
+    deficit = p[0] - HOLD * t - p
+    e = energy_of(result)
+    linear = energy_of(rtns.simulate(payout_config()))
+    failures = []
+    if abs(ratio - 1.0) > 0.015:  # measured +4.1 % at dt = 1e-4 s, +0.5 % at 2.5e-5 s, −0.3 % at 6e-6 s
+        failures.append(f"tow tension / (H + λV²) = {ratio:.4f}")
+    if deficit.max() > 1.2 * LAMBDA * SEG * V0:  # measured 5.4 N·s against one node's 2.5 N·s
+        failures.append(f"momentum lost to the container beyond H·t: {deficit.max():.3f} N·s")
+    if abs(linear["hysteresis_dissipated_J"]) > 1e-3 * linear["payout_dissipated_J"]:  # measured 5.5 J of 890 J
+        failures.append(f"linear law books {linear['hysteresis_dissipated_J']:.3f} J of hysteresis")
+    assert not failures, "; ".join(failures)
+
+
+# --- 7. launch rail -----------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def prototype_start():
+    cfg = rtns.load_config(preset="prototype", overrides=["numerics.t_end_s=0.2", "numerics.stop_at_landing=false"])
+    return cfg, rtns.simulate(cfg)
+
+
+def test_launch_rail_holds_the_pitch_until_the_centroid_has_travelled_its_length(prototype_start):
+    cfg, result = prototype_start
+    ds = result.dataset
+    events = {e["event"]: e["time_s"] for e in result.summary()["events"]}
+    assert "rocket left the launch rail" in events
+    exit_time = events["rocket left the launch rail"]
+    r = cfg.rocket
+    theta = math.radians(r.launch_angle_deg)
+    t = ds.time.values
+    travelled = (ds.rocket_x.values - r.centroid_x_m) * math.cos(theta) + (ds.rocket_y.values - r.centroid_y_m) * math.sin(theta)
+    across = -(ds.rocket_x.values - r.centroid_x_m) * math.sin(theta) + (ds.rocket_y.values - r.centroid_y_m) * math.cos(theta)
+    pitch = ds.rocket_pitch_deg.values
+    on = t < exit_time
+    assert on.sum() > 10
+    # on the rail: pitch exactly the launch angle (the rail sets θ̈ = 0 and θ̇ stays 0), motion along the rail
+    assert np.all(pitch[on] == pitch[0]) and pitch[0] == pytest.approx(r.launch_angle_deg, abs=1e-12)
+    assert np.all(ds.rocket_pitch_rate_deg_per_s.values[on] == 0.0)
+    assert np.abs(across[on]).max() < 1e-9
+    # it leaves when the centroid has travelled the rail's length (checked each step: within one step's
+    # travel, ~24 m/s × 62 µs = 1.5 mm; the time is interpolated between 1 ms samples, error ≪ 1 mm)
+    length = cfg.launch_rail.length_m
+    assert travelled[on].max() < length <= travelled[~on].min()
+    assert np.interp(exit_time, t, travelled) == pytest.approx(length, abs=3e-3)
+    # and then the tow turns it: the pitch moves off the launch angle
+    assert np.abs(pitch[t > exit_time + 0.02] - pitch[0]).max() > 0.1
+
+
+# --- 8. energy account --------------------------------------------------------------------------------------
+
+
+def test_prototype_energy_account_closes_and_every_loss_is_a_loss():
+    cfg = rtns.load_config(preset="prototype", overrides=["numerics.t_end_s=0.6", "numerics.stop_at_landing=false"])
+    e = energy_of(rtns.simulate(cfg))
+    assert e["thrust_work_J"] > 1e4  # 1176 N over ~11 m
+    # the residual is integration error and event jumps: measured −6e-4 (−8 J, almost all from the payout
+    # entries above; 1e-6 with them removed)
+    assert abs(e["residual_fraction_of_thrust_work"]) < 0.01
+    for key in ("hysteresis_dissipated_J", "damping_dissipated_J", "aerodynamic_dissipated_J", "payout_dissipated_J",
+                "ground_dissipated_J"):
+        assert e[key] >= 0.0, key
+    for key in ("hysteresis_dissipated_J", "damping_dissipated_J", "aerodynamic_dissipated_J", "payout_dissipated_J"):
+        assert e[key] > 1.0, key  # each mechanism is switched on in the preset and active by 0.6 s
+    total = sum(v for k, v in e.items() if k.endswith("_J") and k not in ("thrust_work_J", "residual_J"))
+    assert total + e["residual_J"] == pytest.approx(e["thrust_work_J"], rel=1e-12)
+
+
+# --- 9. bad physics input -----------------------------------------------------------------------------------
+
+BAD_PHYSICS = [
+    ("prototype", "sections.net.normal_drag_coefficient=-1", "sections.2.normal_drag_coefficient",
+     "greater than or equal to 0"),
+    ("prototype", "sections.wire_rope.tangential_drag_coefficient=-0.01", "sections.0.tangential_drag_coefficient",
+     "greater than or equal to 0"),
+    ("prototype", "rocket.aerodynamics.axial_force_coefficient=-0.5", "rocket.aerodynamics.axial_force_coefficient",
+     "greater than or equal to 0"),
+    ("prototype", "sections.net.supporting_bar_drag_area_m2=-0.1", "sections.2.supporting_bar_drag_area_m2",
+     "greater than or equal to 0"),
+    ("prototype", "launch_rail.length_m=100", "launch_rail.length_m", "not shorter than the whole towed line"),
+    ("prototype", "ground.friction_coefficient=-0.1", "ground.friction_coefficient", "greater than or equal to 0"),
+    ("prototype", "sections.net.damping_ratio=-0.1", "sections.2.damping_ratio", "greater than or equal to 0"),
+    ("prototype", "rocket.tow.damping_ratio=-0.1", "damping_ratio", "greater than or equal to 0"),
+    ("prototype", "ground.damping_ratio=-0.1", "ground.damping_ratio", "greater than or equal to 0"),
+    ("prototype", "rocket.aerodynamics.pitch_damping_coefficient=0.5", "rocket.aerodynamics.pitch_damping_coefficient",
+     "less than or equal to 0"),
+    ("prototype", "environment.air_density_kg_m3=-1", "environment.air_density_kg_m3", "greater than or equal to 0"),
+    ("prototype", "stowage.holding_force_N=-5", "stowage.holding_force_N", "greater than or equal to 0"),
+    ("paper-prototype", "ground.friction_coefficient=0.5", "model = 'paper'", "ground"),
+    ("paper-prototype", "environment.air_density_kg_m3=1.2", "model = 'paper'", "air_density"),
+]
+
+
+@pytest.mark.parametrize(("preset", "override", "field", "reason"), BAD_PHYSICS)
+def test_bad_physics_input_is_a_config_error_naming_the_field(preset, override, field, reason):
+    with pytest.raises(rtns.ConfigError) as err:
+        rtns.build_system(rtns.load_config(preset=preset, overrides=[override]))
+    message = str(err.value)
+    assert field in message and reason in message, message
+
+
+@pytest.mark.parametrize(("preset", "override"), [(p, o) for p, o, _, _ in BAD_PHYSICS[::3]] + [BAD_PHYSICS[-2][:2]])
+def test_cli_bad_physics_input_exits_2_and_writes_nothing(tmp_path, capsys, preset, override):
+    out = tmp_path / "out"
+    out.mkdir()
+    assert main(["simulate", "--preset", preset, "--set", override, "--out", str(out), "--quiet", "--no-plots"]) == 2
+    assert "rtns:" in capsys.readouterr().err
+    assert not any(out.iterdir())
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG: model = 'paper' rejects a memory law or damping only in 'sections'; a chain segment with "
+    "tension_law.kind = 'memory' passes validation although the paper has no such law"))
+def test_paper_model_rejects_a_memory_law_in_a_chain():
+    data = dict(model="paper",
+                chain=dict(nodes=[dict(mass_kg=0.0, x_m=0.0, y_m=0.0, fixed=True), dict(mass_kg=1.0, x_m=0.0, y_m=-1.0)],
+                           segments=[dict(ea_N=1e4, rest_length_m=1.0, tension_law={"kind": "memory"})]))
+    with pytest.raises(rtns.ConfigError, match="memory"):
+        rtns.load_config(data)
+
+
+# --- 10. until rest -----------------------------------------------------------------------------------------
+
+
+def mini_net() -> dict:
+    """A 1 kg rocket pulling a 1.5 m rope, a two-unit net (three 0.1 kg bars on container rails) and a 2 m
+    retaining rope to a fixing point on the ground: launched, landed and laid out within ~1.2 s."""
+    def sec(name, length, density, **extra):
+        return section(name, length, density, 1e4, damping_ratio=0.1, damping_reference_frequency_hz=20.0, **extra)
+
+    return dict(
+        model="full", name="mini-net",
+        rocket=dict(mass_kg=1.0, moment_of_inertia_kg_m2=0.02, centroid_to_tail_m=0.15, centroid_to_nose_m=0.15,
+                    launch_angle_deg=30.0, centroid_x_m=0.3, centroid_y_m=1.2),
+        thrust=dict(kind="constant", thrust_N=60.0, burn_time_s=0.3),
+        ground=dict(contact_frequency_hz=30.0, damping_ratio=0.7, friction_coefficient=0.5, slip_speed_mps=0.05),
+        mesh=dict(segment_length_m=0.25),
+        container=dict(first_bar_x_m=0.0, rail_height_m=1.0, bar_spacing_m=0.2),
+        sections=[sec("rope", 1.5, 0.05), sec("net", 0.5, 0.3, units=2, supporting_bar_mass_kg=0.1),
+                  sec("retaining", 2.0, 0.05)],
+        fixing_point=dict(x_m=-1.5, y_m=0.0),
+        numerics=dict(t_end_s=20.0, output_interval_s=1e-3, until_rest=True, rest_speed_mps=0.05),
+    )
+
+
+def test_until_rest_stops_when_still_and_reports_the_layout():
+    result = rtns.simulate(rtns.load_config(mini_net()))
+    s = result.summary()
+    ds = result.dataset
+    assert s["stopped"] == "at rest"
+    events = {e["event"]: e["time_s"] for e in s["events"]}
+    assert events["system at rest"] > events["rocket landed"]
+    assert float(ds.time[-1]) == pytest.approx(events["system at rest"], abs=1e-12)  # the last sample
+    assert events["system at rest"] < 19.0  # well before t_end
+    # still: every node and the rocket below the rest speed
+    speeds = np.hypot(ds.node_vx.values[-1], ds.node_vy.values[-1])
+    assert speeds.max() <= 0.05 and float(ds.rocket_speed[-1]) <= 0.05
+    lay = s["laid_out"]
+    assert len(lay["bar_x_m"]) == len(lay["bar_y_m"]) == 3
+    # bars lie on the ground: sunk g/ω² = 0.28 mm (within 1 %, they are still)
+    np.testing.assert_allclose(lay["bar_y_m"], -G / (2 * math.pi * 30.0) ** 2, rtol=0.01)
+    np.testing.assert_allclose(lay["unit_rest_length_m"], [0.5, 0.5], rtol=1e-12)
+    # a unit's bar-to-bar distance is at most its (barely stretched) length
+    assert all(0.0 < r <= 1.01 for r in lay["unit_stretch_ratio"])
+    assert lay["final_range_m"] == pytest.approx(float(ds.rocket_x[-1]), rel=1e-12)
+    # without until_rest the same run stops at the landing and reports no layout
+    landed = rtns.simulate(rtns.load_config(mini_net() | {"numerics": dict(t_end_s=20.0, output_interval_s=1e-3)}))
+    assert landed.summary()["stopped"] == "landed" and landed.summary()["laid_out"] is None
+
+
+def test_cli_until_rest_writes_the_layout(tmp_path):
+    data = mini_net()
+    data["numerics"] = dict(t_end_s=20.0, output_interval_s=1e-3)  # the flag, not the file, asks for rest
+    path = write_toml(tmp_path / "mini.toml", data)
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--until-rest", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopped"] == "at rest"
+    assert summary["laid_out"] is not None and len(summary["laid_out"]["bar_x_m"]) == 3
+    with xr.open_dataset(out / "result.nc") as ds:
+        assert ds.attrs["stopped"] == "at rest"
+        assert float(ds.time[-1]) == pytest.approx(summary["events"][-1]["time_s"], abs=1e-12)
