@@ -313,7 +313,9 @@ def test_material_damping_ratio_from_the_step_response_overshoot(zeta, f_sys):
         assert measured == pytest.approx(expected_zeta, rel=1e-3)
     e = energy_of(result)
     assert e["damping_dissipated_J"] >= 0.0
-    assert abs(e["residual_fraction_of_thrust_work"]) < 1e-6
+    # energy closes to RK4's error (measured ~1e-11 J); relative to the step's work F·x_s, not to the final
+    # thrust work, which is ~0 when the undamped run ends after whole periods, back at the start
+    assert abs(e["residual_J"]) < 1e-6 * (0.01 * ea) * 0.01
     if zeta == 0.3:
         # after 0.5 s (e^{-ζωt} = 8e-5) the step load has lost ½F²/k of its work F·x_s to damping
         k = ea / 1.0
@@ -647,11 +649,6 @@ def test_payout_momentum_and_energy_balance(payout_run):
     assert abs(e["residual_J"]) < 1e-3 * e["payout_dissipated_J"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: the element from the last free node to the first stowed node gets elastic and damping tension from "
-    "the within-step overshoot past its rest length (pay_out only runs at step starts, RK4 stages see d > l0 "
-    "while the stowed node is still held at the mouth), so results depend on dt: with damping the tension at "
-    "the rocket is 4 % high and the container absorbs extra momentum; a linear law books 'hysteresis'"))
 def test_payout_element_carries_no_load_besides_the_hold_back():
     result = rtns.simulate(payout_config(zeta=0.1))  # the default (stable-step) dt = 1e-4 s
     ds = result.dataset
@@ -761,7 +758,7 @@ def test_bad_physics_input_is_a_config_error_naming_the_field(preset, override, 
     assert field in message and reason in message, message
 
 
-@pytest.mark.parametrize(("preset", "override"), [(p, o) for p, o, _, _ in BAD_PHYSICS[::3]] + [BAD_PHYSICS[-2][:2]])
+@pytest.mark.parametrize(("preset", "override"), [BAD_PHYSICS[k][:2] for k in (0, 4, 5, 6, 9, 12)])
 def test_cli_bad_physics_input_exits_2_and_writes_nothing(tmp_path, capsys, preset, override):
     out = tmp_path / "out"
     out.mkdir()
@@ -770,9 +767,6 @@ def test_cli_bad_physics_input_exits_2_and_writes_nothing(tmp_path, capsys, pres
     assert not any(out.iterdir())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: model = 'paper' rejects a memory law or damping only in 'sections'; a chain segment with "
-    "tension_law.kind = 'memory' passes validation although the paper has no such law"))
 def test_paper_model_rejects_a_memory_law_in_a_chain():
     data = dict(model="paper",
                 chain=dict(nodes=[dict(mass_kg=0.0, x_m=0.0, y_m=0.0, fixed=True), dict(mass_kg=1.0, x_m=0.0, y_m=-1.0)],

@@ -362,6 +362,9 @@ class SystemConfig(Strict):
         for i, s in enumerate(self.sections or []):
             if s.tension_law.kind == "memory" or s.damping_ratio > 0:
                 extras.append(f"sections.{i}: memory law or damping")
+        for i, s in enumerate(self.chain.segments if self.chain else []):
+            if s.tension_law.kind == "memory":
+                extras.append(f"chain.segments.{i}: memory law")
         if extras:
             raise ValueError(f"model = 'paper' has none of: {'; '.join(extras)}. Set model = 'full' to use them")
         return self

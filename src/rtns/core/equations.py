@@ -105,21 +105,22 @@ def element_forces(model, pos, vel, kind, peak, node_force, element_tension, ele
         ux, uy = dx / length, dy / length
         dvx, dvy = vel[e + 1, 0] - vel[e, 0], vel[e + 1, 1] - vel[e, 1]
         ldot = dvx * ux + dvy * uy
-        row = model.law_params
-        params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
-        ea = model.axial_stiffness[e]
-        t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
-        t = t_el
-        if strain > 0.0:
-            t = max(0.0, t_el + model.damping_time[e] * ea * ldot / l0)
-        power[P_ELASTIC] += t_el * ldot
-        power[P_DAMPING] -= (t - t_el) * ldot
         if kind[e + 1] == STOWED and kind[e] != STOWED:
-            # payout through the mouth: λ·v_p² + holding force, on the free node only
-            # the stowed node is at rest, so dl/dt is the free node's speed away from the mouth
-            t_pay = model.mouth[2] + model.linear_density[e] * max(ldot, 0.0) ** 2
-            t += t_pay
-            power[P_PAYOUT] -= t_pay * ldot
+            # payout through the mouth: only the hold-back acts, the holding force plus λ·v_p², with v_p the
+            # free node's speed away from the mouth (the stowed node is at rest). Within a step the free node
+            # may overshoot the rest length before the node enters; that stretch is not the rope's.
+            t = model.mouth[2] + model.linear_density[e] * max(ldot, 0.0) ** 2
+            power[P_PAYOUT] -= t * ldot
+        else:
+            row = model.law_params
+            params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
+            ea = model.axial_stiffness[e]
+            t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
+            t = t_el
+            if strain > 0.0:
+                t = max(0.0, t_el + model.damping_time[e] * ea * ldot / l0)
+            power[P_ELASTIC] += t_el * ldot
+            power[P_DAMPING] -= (t - t_el) * ldot
         element_tension[e] = t
         node_force[e, 0] += t * ux
         node_force[e, 1] += t * uy

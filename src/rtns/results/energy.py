@@ -69,6 +69,6 @@ def energy_account(system, y_start, y_end, peak, integrated, injected_index=-1, 
     }
     spent = sum(v for k, v in account.items() if k != "thrust_work_J")
     account["residual_J"] = account["thrust_work_J"] - spent
-    scale = max(abs(account["thrust_work_J"]), 1e-300)
-    account["residual_fraction_of_thrust_work"] = account["residual_J"] / scale
+    thrust = account["thrust_work_J"]
+    account["residual_fraction_of_thrust_work"] = account["residual_J"] / thrust if thrust > 0 else None
     return account
