@@ -6,7 +6,7 @@ Prints measured figures (not a test):
   - key results of each run against a reference at a quarter of the default step (accuracy of each);
   - wall time and cost per node per step at three segment lengths.
 
-Usage: python benchmarks/flight_cost.py [--preset NAME] [--skip-paper]
+Usage: python benchmarks/flight_cost.py [--preset NAME ...] [--skip-paper]   (default: both shipped presets)
 """
 
 from __future__ import annotations
@@ -40,24 +40,27 @@ def describe(label: str, s: dict, reference: dict | None = None) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--preset", default="paper-prototype")
-    parser.add_argument("--skip-paper", action="store_true", help="skip the slow dt = 1e-6 s run")
+    parser.add_argument("--preset", action="append", help="repeatable; default: prototype and paper-prototype")
+    parser.add_argument("--skip-paper", action="store_true", help="skip the slow dt = 1e-6 s runs")
     args = parser.parse_args()
+    for preset in args.preset or ["prototype", "paper-prototype"]:
+        benchmark(preset, args.skip_paper)
 
-    default = run(args.preset, [])
-    reference = run(args.preset, [f"numerics.dt_s={default['dt_s'] / 4!r}"])
-    print(f"preset {args.preset}")
+
+def benchmark(preset: str, skip_paper: bool) -> None:
+    default = run(preset, [])
+    reference = run(preset, [f"numerics.dt_s={default['dt_s'] / 4!r}"])
+    print(f"== preset {preset}")
     describe("default (stable-step rule)", default, reference)
     describe("reference (dt/4)", reference)
-    if not args.skip_paper:
-        paper = run(args.preset, ["numerics.dt_s=1e-6"])
+    if not skip_paper:
+        paper = run(preset, ["numerics.dt_s=1e-6"])
         describe("paper numerics (RK4, dt = 1e-6 s)", paper, reference)
         print(f"wall-time ratio paper / default: {paper['wall_time_s'] / default['wall_time_s']:.1f}")
-
-    print("mesh growth (default step rule):")
+    print("mesh growth (default step rule; sections with their own segment length keep it):")
     for ds in (0.25, 0.125, 0.0625):
-        s = run(args.preset, [f"mesh.segment_length_m={ds}"])
-        print(f"    ds {ds:5.3f} m: {s['nodes']:4d} nodes, dt {s['dt_s']:.3g} s, wall {s['wall_time_s']:7.3f} s, "
+        s = run(preset, [f"mesh.segment_length_m={ds}"])
+        print(f"    ds {ds:6.4f} m: {s['nodes']:4d} nodes, dt {s['dt_s']:.3g} s, wall {s['wall_time_s']:7.3f} s, "
               f"{s['cost_ns_per_node_step']:.1f} ns per node per step")
 
 

@@ -38,9 +38,7 @@ def _bridle(config: SystemConfig, system: System) -> tuple[float, float, float]:
     tow = config.rocket.tow if config.rocket else None
     if tow is None or tow.kind != "bridle":
         return 0.0, 0.0, 0.0
-    r = system.rocket
-    m_tail = 1.0 / (1.0 / r.mass + r.tail_distance**2 / r.inertia)
-    m = 1.0 / (1.0 / m_tail + 1.0 / system.node_mass[0])
+    m = 1.0 / (1.0 / system.rocket.tail_mass() + 1.0 / system.node_mass[0])
     return tow.length_m, tow.stiffness_N_per_m, 2.0 * tow.damping_ratio * math.sqrt(tow.stiffness_N_per_m * m)
 
 

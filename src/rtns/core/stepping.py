@@ -41,7 +41,7 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     mass = system.node_mass.astype(float).copy()
     rocket = system.rocket
     if rocket is not None and system.node_kind[0] == ATTACHED:
-        mass[0] += 1.0 / (1.0 / rocket.mass + rocket.tail_distance**2 / rocket.inertia)
+        mass[0] += rocket.tail_mass()
     moving = np.isin(system.node_kind, (FREE, HELD, ATTACHED, STOWED)) & (mass > 0)
     if not np.any(moving):
         return 0.0

@@ -35,6 +35,10 @@ class RocketBody:
     def tail(self) -> np.ndarray:
         return self.centroid - self.tail_distance * self.axis()
 
+    def tail_mass(self) -> float:
+        """The rocket's effective mass at its tail for a push across the axis: 1 / (1/m0 + l0²/J0)."""
+        return 1.0 / (1.0 / self.mass + self.tail_distance**2 / self.inertia)
+
     def tail_velocity(self) -> np.ndarray:
         return self.velocity + self.tail_distance * self.pitch_rate * np.array(
             [math.sin(self.pitch), -math.cos(self.pitch)]
