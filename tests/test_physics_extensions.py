@@ -635,11 +635,12 @@ def test_payout_momentum_and_energy_balance(payout_run):
     p = 1000.0 * ds.rocket_vx.values + (m * ds.node_vx.values).sum(axis=1)
     # The container takes momentum only through the holding force; the λv² hold-back on the last free node
     # and the momentum m·v given to each entering node cancel node by node, so P0 − H·t − P(t) stays within
-    # one node's momentum (m·V = 2.5 N·s) of zero: between entries the hold-back has acted, the entry not yet.
+    # one node's momentum (m·V = 2.5 N·s) of zero and does not drift: it swings by one node between entries
+    # (which side of zero depends only on whether the first node entered before the first sample)
     node_momentum = LAMBDA * SEG * V0
     deficit = p[0] - HOLD * t - p
-    assert deficit.max() <= 1.2 * node_momentum
-    assert deficit.min() >= -0.2 * node_momentum
+    assert np.abs(deficit).max() <= 1.2 * node_momentum
+    assert deficit.max() - deficit.min() <= 1.2 * node_momentum
     # energy: per metre paid out the hold-back does H + λV² of work and the node gets ½λV² of kinetic
     # energy, so H + ½λV² is lost (the classical inelastic pick-up loses half of λV²)
     v = ds.rocket_vx.values

@@ -194,7 +194,10 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         stopped={integrators.LANDED: "landed", integrators.AT_REST: "at rest"}.get(code, "t_end"),
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
-        energy=energy_account(system, y0, y, peak, energy, integrators.INJECTED, model.bridle[:2]),
+        energy=energy_account(
+            system, y0, y, peak, energy, float(energy[integrators.INJECTED]),
+            float(energy[integrators.INJECTED_ELASTIC]), model.bridle[:2],
+        ),
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)
 

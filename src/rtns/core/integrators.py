@@ -13,6 +13,7 @@ from numba import njit
 
 from rtns.core.equations import N_POWER, ROCKET_DOF, derivatives, tail_point
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
+from rtns.physics.tension import energy_at_peak, loading_strain
 
 RK4 = 0
 SYMPLECTIC_EULER = 1
@@ -30,9 +31,9 @@ STOP_AT_T_END, STOP_AT_LANDING, STOP_AT_REST = 0, 1, 2
 # the `settings` array
 (RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED) = range(5)
 # the `energy` array: integrated power terms (equations.POWER_NAMES), then the kinetic and potential energy
-# given to stowed nodes as they enter the line
-INJECTED = N_POWER
-N_ENERGY = N_POWER + 1
+# given to stowed nodes as they enter the line, and the elastic energy of their pre-stretched elements
+INJECTED, INJECTED_ELASTIC = N_POWER, N_POWER + 1
+N_ENERGY = N_POWER + 2
 
 # running extremes and event times, one float each in the `track` array
 TRACK_FIELDS = (
@@ -61,9 +62,12 @@ def project_tow_point(model, y):
 
 
 @njit(cache=True)
-def pay_out(model, t, y, kind, release_time, energy):
-    """Release the first stowed node once the free line reaches it: it enters at the rest length from the
-    last free node, moving with the line's speed away from the mouth. Returns True if any entered."""
+def pay_out(model, t, y, kind, peak, release_time, energy):
+    """Release the first stowed node once the free line reaches it. It enters moving with the line's speed
+    away from the mouth, and so far from the last free node that their element already carries the
+    hold-back the last free node felt (holding force + λ·v²): the force along the line is continuous
+    through the release, and the new node starts in balance instead of ringing the line with a jolt.
+    Returns True if any entered."""
     ndof = y.size // 2
     entered = False
     for e in range(kind.size - 1):
@@ -72,18 +76,28 @@ def pay_out(model, t, y, kind, release_time, energy):
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         wx, wy = y[a] - y[b], y[a + 1] - y[b + 1]
         d = np.sqrt(wx * wx + wy * wy)
-        l0 = model.rest_length[e]
-        if d < l0:
+        if d <= 0.0:
             continue
         wx, wy = wx / d, wy / d
         speed = max(0.0, y[ndof + a] * wx + y[ndof + a + 1] * wy)
+        row = model.law_params
+        params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
+        hold_back = model.mouth[2] + model.linear_density[e] * speed * speed
+        strain = loading_strain(model.law_id[e], params, model.axial_stiffness[e], hold_back)
+        length = model.rest_length[e] * (1.0 + strain)
+        if d < length:
+            continue
         mouth_y = y[b + 1]
-        y[b] = y[a] - l0 * wx
-        y[b + 1] = y[a + 1] - l0 * wy
+        y[b] = y[a] - length * wx
+        y[b + 1] = y[a + 1] - length * wy
         y[ndof + b] = speed * wx
         y[ndof + b + 1] = speed * wy
+        peak[e] = max(peak[e], strain)
         m = model.node_mass[e + 1]
         energy[INJECTED] += 0.5 * m * speed * speed + m * model.gravity * (y[b + 1] - mouth_y)
+        energy[INJECTED_ELASTIC] += energy_at_peak(
+            model.law_id[e], params, model.axial_stiffness[e], model.rest_length[e], strain
+        )
         kind[e + 1] = FREE
         release_time[e + 1] = t
         entered = True
@@ -237,7 +251,7 @@ def advance(
         changed = release_held_nodes(
             t, kind, node_force, settings[RELEASE_THRESHOLD], settings[RELEASE_FRICTION], release_time
         )
-        if pay_out(model, t, y, kind, release_time, energy):
+        if pay_out(model, t, y, kind, peak, release_time, energy):
             changed = True
         if on_rail[0] != 0:
             _on_rail_check(model, t, y, on_rail, track)

@@ -83,6 +83,29 @@ def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
     return force
 
 
+@njit(cache=True)
+def loading_strain(law_id, params, axial_stiffness, force):
+    """Strain at which an element on its loading branch (no memory yet) carries ``force``."""
+    if force <= 0.0:
+        return 0.0
+    if law_id == MEMORY:
+        toe = params[0]
+        if force < 0.5 * axial_stiffness * toe:
+            return np.sqrt(2.0 * toe * force / axial_stiffness)
+        return force / axial_stiffness + 0.5 * toe
+    return force / axial_stiffness
+
+
+@njit(cache=True)
+def energy_at_peak(law_id, params, axial_stiffness, rest_length, strain):
+    """:func:`stored_energy` of one element whose present strain is its peak."""
+    if strain <= 0.0:
+        return 0.0
+    if law_id == MEMORY:
+        return rest_length * backbone(params, axial_stiffness, strain) * strain / (params[1] + 1.0)
+    return 0.5 * axial_stiffness * strain * strain * rest_length
+
+
 def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_strain):
     """Energy (J) each element would give back on unloading to slack (arrays over elements).
 

@@ -6,9 +6,10 @@ hold-back. Here they are combined with the state at the start and at the end:
 
     thrust work = ΔKE + ΔPE + ΔU_elastic + hysteresis + damping + aerodynamics + ground + payout + residual
 
-with hysteresis = element work − ΔU_elastic (what the elements took in and will not give back), payout =
-the work of the hold-back less the kinetic and potential energy given to the paid-out nodes as they entered
-the line (for a λ·v² pick-up, half of it). The residual measures integration error and event jumps; it
+with hysteresis = element work + elastic energy of paid-out elements − ΔU_elastic (what the elements took in
+and will not give back), payout =
+the work of the hold-back less the kinetic, potential and elastic energy given to the paid-out nodes and
+their elements as they entered the line (for a λ·v² pick-up, half of it). The residual measures integration error and event jumps; it
 should be a small fraction of the thrust work.
 """
 
@@ -51,8 +52,9 @@ def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
     return {"kinetic_J": kinetic, "potential_J": potential, "elastic_J": elastic + elastic_bridle}
 
 
-def energy_account(system, y_start, y_end, peak, integrated, injected_index=-1, bridle=(0.0, 0.0)) -> dict:
-    """Energy account between two states from the integrated power terms (rtns.core.integrators)."""
+def energy_account(system, y_start, y_end, peak, integrated, injected, injected_elastic, bridle=(0.0, 0.0)):
+    """Energy account between two states from the integrated power terms and the energy given to paid-out
+    nodes (kinetic + potential) and to their elements (elastic) as they entered (rtns.core.integrators)."""
     start = mechanical_energy(system, y_start, np.zeros_like(peak), bridle)
     end = mechanical_energy(system, y_end, peak, bridle)
     delta = {k: end[k] - start[k] for k in start}
@@ -61,11 +63,11 @@ def energy_account(system, y_start, y_end, peak, integrated, injected_index=-1, 
         "kinetic_change_J": delta["kinetic_J"],
         "potential_change_J": delta["potential_J"],
         "elastic_change_J": delta["elastic_J"],
-        "hysteresis_dissipated_J": float(integrated[P_ELASTIC]) - delta["elastic_J"],
+        "hysteresis_dissipated_J": float(integrated[P_ELASTIC]) + injected_elastic - delta["elastic_J"],
         "damping_dissipated_J": 0.0 - float(integrated[P_DAMPING]),
         "aerodynamic_dissipated_J": 0.0 - float(integrated[P_AERO]),
         "ground_dissipated_J": 0.0 - float(integrated[P_GROUND]),
-        "payout_dissipated_J": 0.0 - float(integrated[P_PAYOUT]) - float(integrated[injected_index]),
+        "payout_dissipated_J": 0.0 - float(integrated[P_PAYOUT]) - injected - injected_elastic,
     }
     spent = sum(v for k, v in account.items() if k != "thrust_work_J")
     account["residual_J"] = account["thrust_work_J"] - spent
