@@ -51,3 +51,16 @@ def test_cli_convergence_reports(capsys):
     assert "dt/2" in out and "segment/2" in out and "within tolerance" in out
     # no landing and no bar release within 0.05 s: missing in every run, so nothing to disagree on
     assert code == 0
+
+
+@pytest.mark.slow
+def test_prototype_flight_converges_in_the_time_step():
+    """A whole prototype flight at the stable-step rule and at half that step: flight time and first bar
+    within 5 ms, range and apex within 0.5 % (measured: 1.4 ms, 0.02 ms, 0.12 %, 0.12 %)."""
+    config = rtns.load_config(preset="prototype")
+    base = rtns.simulate(config).summary()
+    half = rtns.simulate(
+        rtns.load_config(preset="prototype", overrides=[f"numerics.dt_s={base['dt_s'] / 2!r}"])
+    ).summary()
+    comparisons = compare(base, {"dt/2": half})
+    assert all(c.passed for c in comparisons), [(c.key, c.change) for c in comparisons if not c.passed]
