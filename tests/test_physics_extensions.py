@@ -12,6 +12,7 @@ import json
 import math
 
 import numpy as np
+import scipy.integrate
 import pytest
 import xarray as xr
 
@@ -31,9 +32,9 @@ G = 9.80665
 # --- helpers ------------------------------------------------------------------------------------------------
 
 
-def memory_params(toe=0.01, n=None) -> tuple[float, ...]:
+def memory_params(toe=0.01, ratio=None) -> tuple[float, ...]:
     """The kernel's parameter row of a memory law, through the same mapping a configuration takes."""
-    law = MemoryLaw(toe_strain=toe) if n is None else MemoryLaw(toe_strain=toe, unloading_exponent=n)
+    law = MemoryLaw(toe_strain=toe) if ratio is None else MemoryLaw(toe_strain=toe, unloading_stress_ratio=ratio)
     law_id, row = law_arrays(law)
     assert law_id == MEMORY
     return tuple(float(v) for v in row)
@@ -52,10 +53,21 @@ def backbone_integral(ea, toe, eps):
     return ea * (toe**2 / 6 + (eps**2 - toe**2) / 2 - toe * (eps - toe) / 2)
 
 
-def cycle_dissipation(ea, toe, n, peak):
+def unloading_fraction(r, a):
+    """The unloading curve's shape, T_u / T_peak = (1 + a) r² / (1 + a r), written from its definition."""
+    r = np.asarray(r, float)
+    return (1 + a) * r**2 / (1 + a * r)
+
+
+def unloading_integral(r, a):
+    """∫0^r of that shape, by quadrature (independent of the kernel's closed form)."""
+    return scipy.integrate.quad(lambda x: float(unloading_fraction(x, a)), 0.0, r, epsabs=0, epsrel=1e-13)[0]
+
+
+def cycle_dissipation(ea, toe, a, peak):
     """Energy per unit rest length lost by loading virgin material to ε_p and unloading to slack:
-    ∫0^εp T_b dε − T_b(εp)·εp/(n+1)."""
-    return backbone_integral(ea, toe, peak) - float(backbone_closed(ea, toe, peak)) * peak / (n + 1)
+    ∫0^εp T_b dε − T_b(εp)·εp·∫0^1 f."""
+    return backbone_integral(ea, toe, peak) - float(backbone_closed(ea, toe, peak)) * peak * unloading_integral(1, a)
 
 
 def drive(law_id, params, ea, path):
@@ -109,7 +121,7 @@ def energy_of(result) -> dict:
 
 EA = 1.0e5
 TOE = 0.01
-N_FIG6 = MemoryLaw().unloading_exponent  # the schema's default, ln 10 / ln 3 rounded: 2.096
+A_FIG6 = law_arrays(MemoryLaw())[1][1]  # the schema's default: f(1/3) = 1/10, so a = −1/7
 
 
 def test_memory_law_is_continuous_and_ignores_the_sign_of_the_strain_rate():
@@ -123,12 +135,13 @@ def test_memory_law_is_continuous_and_ignores_the_sign_of_the_strain_rate():
         assert tension(MEMORY, p, EA, eps, 0.0, peak) == tension(MEMORY, p, EA, eps, +1.0, peak)
     # no jump where the curves meet: at the toe's end, at the peak (unloading curve = backbone there), at 0.
     # Across ±δ (δ = 1e-9) a continuous curve changes by at most δ times its slopes there: EA on the backbone,
-    # n·T_b(ε_p)/ε_p (up to 1.9·EA here) at the top of the unloading curve; a jump would be ~T_b.
+    # f'(1)·T_b(ε_p)/ε_p = (2 + a)/(1 + a)·T_b(ε_p)/ε_p (up to 2.2·EA here) at the top of the unloading curve;
+    # a jump would be ~T_b.
     d = 1e-9
     for peak in (0.004, TOE, 0.03, 0.06):
         below = tension(MEMORY, p, EA, peak - d, -1.0, peak)
         above = tension(MEMORY, p, EA, peak + d, +1.0, peak)
-        slopes = EA + p[1] * float(backbone_closed(EA, TOE, peak)) / peak
+        slopes = EA + (2 + p[1]) / (1 + p[1]) * float(backbone_closed(EA, TOE, peak)) / peak
         assert abs(above - below) <= 1.01 * slopes * d
         assert tension(MEMORY, p, EA, peak, -1.0, peak) == pytest.approx(float(backbone_closed(EA, TOE, peak)),
                                                                           rel=1e-14)
@@ -158,8 +171,8 @@ def test_memory_law_toe_slope_rises_from_zero_to_EA():
 
 def test_memory_law_figure6_cycles_one_tenth_at_one_third_and_back_on_the_backbone():
     p = memory_params(TOE)
-    n = p[1]
-    assert n == pytest.approx(math.log(10) / math.log(3), abs=1e-3)
+    a = p[1]
+    assert a == pytest.approx(-1 / 7, rel=1e-12)
     # Figure 6: load–unload cycles to increasing peaks, each from slack
     peaks = (0.005, 0.02, 0.04, 0.06)  # the first stays inside the toe
     legs = 4001
@@ -178,23 +191,25 @@ def test_memory_law_figure6_cycles_one_tenth_at_one_third_and_back_on_the_backbo
         old = eps_l <= previous_peak
         if previous_peak > 0:
             t_prev = float(backbone_closed(EA, TOE, previous_peak))
-            np.testing.assert_allclose(t_l[old], t_prev * (eps_l[old] / previous_peak) ** n, rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose(t_l[old], t_prev * unloading_fraction(eps_l[old] / previous_peak, a),
+                                       rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(t_l[~old], backbone_closed(EA, TOE, eps_l[~old]), rtol=1e-12, atol=1e-9)
         assert t_l[-1] == pytest.approx(t_peak, rel=1e-12)  # back on the backbone at ε_p
-        # unloading: T_peak·(ε/ε_p)^n, a tenth of the peak tension at a third of the peak strain
-        np.testing.assert_allclose(t_u, t_peak * (eps_u / ep) ** n, rtol=1e-12, atol=1e-9)
-        assert tension(MEMORY, p, EA, ep / 3, -1.0, ep) / t_peak == pytest.approx(0.1, abs=2e-4)  # 3^-2.096
+        # unloading: T_peak·f(ε/ε_p), a tenth of the peak tension at a third of the peak strain (Figure 6)
+        np.testing.assert_allclose(t_u, t_peak * unloading_fraction(eps_u / ep, a), rtol=1e-12, atol=1e-9)
+        assert tension(MEMORY, p, EA, ep / 3, -1.0, ep) / t_peak == pytest.approx(0.1, rel=1e-12)
+        assert np.all(t_u <= backbone_closed(EA, TOE, eps_u) + 1e-9)  # unloading below loading
         # the cycle's dissipation: the loop integral against the closed form (trapezoid error ~ h² ~ 1e-7 rel.)
         work = loop_work(path[start : start + 2 * legs - 1], force[start : start + 2 * legs - 1])
-        expected = cycle_dissipation(EA, TOE, n, ep) - cycle_dissipation(EA, TOE, n, previous_peak)
+        expected = cycle_dissipation(EA, TOE, a, ep) - cycle_dissipation(EA, TOE, a, previous_peak)
         assert work == pytest.approx(expected, rel=1e-5)
         assert work > 0
         start += 2 * legs - 1
         previous_peak = ep
-    # the first cycle from virgin material is exactly ∫T_b − T_b(εp)εp/(n+1); check it on its own too
+    # the first cycle from virgin material is exactly ∫T_b − T_b(εp)εp∫f; check it on its own too
     first = np.concatenate([np.linspace(0, 0.03, legs), np.linspace(0.03, 0, legs)[1:]])
     assert loop_work(first, drive(MEMORY, p, EA, first)) == pytest.approx(
-        backbone_integral(EA, TOE, 0.03) - EA * (0.03 - TOE / 2) * 0.03 / (n + 1), rel=1e-5
+        backbone_integral(EA, TOE, 0.03) - EA * (0.03 - TOE / 2) * 0.03 * unloading_integral(1, a), rel=1e-5
     )
     # a cycle below the peak already reached loses nothing: reloading retraces the unloading curve
     sub = np.concatenate([np.linspace(0, 0.05, legs), np.linspace(0.05, 0.0, legs)[1:],
@@ -206,7 +221,7 @@ def test_memory_law_figure6_cycles_one_tenth_at_one_third_and_back_on_the_backbo
 
 def test_memory_law_stored_energy_is_the_area_under_the_unloading_curve():
     p = memory_params(TOE)
-    n = p[1]
+    a = p[1]
     cases = [  # (strain, peak before this state, rest length)
         (0.03, 0.05, 0.4), (0.05, 0.05, 0.25), (0.004, 0.008, 1.0), (0.006, 0.003, 0.5),  # last: new peak
         (0.02, 0.0, 0.3), (-0.01, 0.04, 0.2), (0.0, 0.0, 0.2),
@@ -228,8 +243,8 @@ def test_memory_law_stored_energy_is_the_area_under_the_unloading_curve():
         unloading = np.array([tension(MEMORY, p, EA, e, -1.0, top) for e in grid])
         numeric = l0 * float(np.sum(0.5 * (unloading[1:] + unloading[:-1]) * np.diff(grid)))
         assert energy[k] == pytest.approx(numeric, rel=1e-6)  # trapezoid error ~ (1/20000)² relative
-        assert energy[k] == pytest.approx(l0 * float(backbone_closed(EA, TOE, top)) * top / (n + 1)
-                                          * (eps / top) ** (n + 1), rel=1e-12)
+        assert energy[k] == pytest.approx(l0 * float(backbone_closed(EA, TOE, top)) * top
+                                          * unloading_integral(eps / top, a), rel=1e-10)
     # linear and eq. (41) elements: ½EAε²l0 (the loading branch)
     lin = stored_energy(np.array([LINEAR, PAPER_HYSTERESIS]), np.zeros((2, 4)), np.full(2, EA), np.full(2, 0.5),
                         np.array([0.02, 0.02]), np.zeros(2))
@@ -260,13 +275,13 @@ def rocket_on_one_element(law: dict, *, zeta=0.0, f_ref=10.0, f_sys=10.0, strain
 
 def test_memory_law_run_books_the_cycle_area_as_hysteresis():
     # step load on the one-element oscillator: the first stretch follows the backbone to a peak ε_p, every
-    # later swing stays on the elastic unloading curve, so the run dissipates exactly l0·[∫T_b − T_b εp/(n+1)]
+    # later swing stays on the elastic unloading curve, so the run dissipates exactly l0·[∫T_b − T_b εp ∫f]
     cfg, ea = rocket_on_one_element({"kind": "memory", "toe_strain": 0.01}, strain_static=0.02)
     result = rtns.simulate(cfg)
     ds = result.dataset
     strain = (ds.rocket_x.values - ds.rocket_x.values[0]) / 1.0
     peak = float(strain.max())  # sampled every 0.1 ms, ω = 63 /s: the sampled peak is low by ~(ωΔt)²/2 = 2e-5
-    expected = 1.0 * cycle_dissipation(ea, 0.01, N_FIG6, peak)
+    expected = 1.0 * cycle_dissipation(ea, 0.01, A_FIG6, peak)
     e = energy_of(result)
     assert e["hysteresis_dissipated_J"] == pytest.approx(expected, rel=1e-3)
     assert abs(e["residual_fraction_of_thrust_work"]) < 1e-6  # RK4 at 1e-4 s on a 0.1 s period
@@ -659,16 +674,14 @@ def test_payout_element_carries_no_load_besides_the_hold_back():
     m = ds.node_mass.values
     p = 1000.0 * v + (m * ds.node_vx.values).sum(axis=1)
     deficit = p[0] - HOLD * t - p
-    e = energy_of(result)
     linear = energy_of(rtns.simulate(payout_config()))
-    failures = []
-    if abs(ratio - 1.0) > 0.015:  # measured +4.1 % at dt = 1e-4 s, +0.5 % at 2.5e-5 s, −0.3 % at 6e-6 s
-        failures.append(f"tow tension / (H + λV²) = {ratio:.4f}")
-    if deficit.max() > 1.2 * LAMBDA * SEG * V0:  # measured 5.4 N·s against one node's 2.5 N·s
-        failures.append(f"momentum lost to the container beyond H·t: {deficit.max():.3f} N·s")
-    if abs(linear["hysteresis_dissipated_J"]) > 1e-3 * linear["payout_dissipated_J"]:  # measured 5.5 J of 890 J
-        failures.append(f"linear law books {linear['hysteresis_dissipated_J']:.3f} J of hysteresis")
-    assert not failures, "; ".join(failures)
+    # before the payout element was made to carry only the hold-back, its steel-like stiffness within a step
+    # gave +4.1 % here, 5.4 N·s lost to the container and 5.5 J of "hysteresis" on a linear law; now measured
+    # 0.998, |deficit| ≤ 2.48 N·s (one node's momentum, 2.5 N·s) and 2e-11 J
+    assert ratio == pytest.approx(1.0, abs=0.015)
+    assert np.abs(deficit).max() <= 1.2 * LAMBDA * SEG * V0
+    assert abs(linear["hysteresis_dissipated_J"]) <= 1e-3 * linear["payout_dissipated_J"]
+    assert abs(linear["residual_J"]) <= 1e-6 * linear["payout_dissipated_J"]
 
 
 # --- 7. launch rail -----------------------------------------------------------------------------------------
@@ -689,8 +702,9 @@ def test_launch_rail_holds_the_pitch_until_the_centroid_has_travelled_its_length
     r = cfg.rocket
     theta = math.radians(r.launch_angle_deg)
     t = ds.time.values
-    travelled = (ds.rocket_x.values - r.centroid_x_m) * math.cos(theta) + (ds.rocket_y.values - r.centroid_y_m) * math.sin(theta)
-    across = -(ds.rocket_x.values - r.centroid_x_m) * math.sin(theta) + (ds.rocket_y.values - r.centroid_y_m) * math.cos(theta)
+    dx, dy = ds.rocket_x.values - r.centroid_x_m, ds.rocket_y.values - r.centroid_y_m
+    travelled = dx * math.cos(theta) + dy * math.sin(theta)
+    across = -dx * math.sin(theta) + dy * math.cos(theta)
     pitch = ds.rocket_pitch_deg.values
     on = t < exit_time
     assert on.sum() > 10
@@ -770,7 +784,8 @@ def test_cli_bad_physics_input_exits_2_and_writes_nothing(tmp_path, capsys, pres
 
 def test_paper_model_rejects_a_memory_law_in_a_chain():
     data = dict(model="paper",
-                chain=dict(nodes=[dict(mass_kg=0.0, x_m=0.0, y_m=0.0, fixed=True), dict(mass_kg=1.0, x_m=0.0, y_m=-1.0)],
+                chain=dict(nodes=[dict(mass_kg=0.0, x_m=0.0, y_m=0.0, fixed=True),
+                                  dict(mass_kg=1.0, x_m=0.0, y_m=-1.0)],
                            segments=[dict(ea_N=1e4, rest_length_m=1.0, tension_law={"kind": "memory"})]))
     with pytest.raises(rtns.ConfigError, match="memory"):
         rtns.load_config(data)

@@ -217,7 +217,8 @@ def _progress(enabled: bool, total: float):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="s", unit_scale=False, desc="simulating", bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
+    return tqdm(total=total, unit="s", desc="simulating",
+                bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}]")
 
 
 def _blow_up_message(code: int, index: int, t: float, system: System, step: StepChoice) -> str:

@@ -49,14 +49,15 @@ class PaperHysteresisLaw(Strict):
 
 class MemoryLaw(Strict):
     """Load-memory law for woven belts and fabric ropes (rtns.physics.tension): a pre-tightening toe on
-    first loading, unloading and reloading below the largest strain reached along a softer power curve."""
+    first loading, unloading and reloading below the largest strain reached along a softer curve."""
 
     kind: Literal["memory"] = "memory"
     toe_strain: NonNegative = Field(
         0.01, description="strain over which the slack weave tightens (slope 0 → EA); nylon webbing ~1 %"
     )
-    unloading_exponent: float = Field(
-        2.096, gt=1, description="n of T_u = T_peak (ε/ε_peak)^n; ln10/ln3 = 2.096 fits the paper's Figure 6"
+    unloading_stress_ratio: float = Field(
+        0.1, gt=0, lt=1 / 3,
+        description="fraction of the peak stress left at a third of the peak strain on unloading (Figure 6: 1/10)",
     )
 
 

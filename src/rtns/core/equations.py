@@ -33,7 +33,7 @@ from rtns.physics.thrust import thrust_at
 ROCKET_DOF = 3
 
 # LLVM's fast-math without the no-NaN/no-infinity assumptions, so that a blow-up still propagates NaN to the
-# integrator's check; halves the cost of the element loop
+# integrator's check; halves the cost of the element loop (results change only at round-off)
 FAST_MATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 # power terms written by `derivatives`, integrated by the integrator into the energy account (W)
@@ -152,7 +152,7 @@ def element_forces(model, pos, vel, kind, peak, node_force, element_tension, ele
             power[P_GROUND] += fx * vel[i, 0] + fy * vel[i, 1]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST_MATH)
 def rocket_loads(model, t, q, qd, power):
     """Forces on the rocket other than the tow: thrust (eq. 36), weight, aerodynamics, ground contact at the
     nose and the tail. Returns (fx, fy, moment about the centroid)."""
@@ -186,7 +186,7 @@ def rocket_loads(model, t, q, qd, power):
     return fx, fy, moment
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST_MATH)
 def rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail, out):
     """Solve the 3×3 rocket block of eq. (35) for (θ̈0, ẍ0, ÿ0); on the rail, the motion along it."""
     theta, omega = q[0], qd[0]
@@ -223,7 +223,7 @@ def rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_
     out[2] = (b2 - a02 * alpha) / a11
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST_MATH)
 def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
     """Tension-only spring-damper strap from the tail to node 0; returns its pull on the tail (fx, fy)."""
     length0, stiffness, damping = model.bridle
@@ -240,7 +240,7 @@ def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
     return t * ux, t * uy
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST_MATH)
 def derivatives(model, t, y, kind, peak, on_rail, dy, pos, vel, node_force, tension_out, strain_out, power):
     """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions, powers)."""
     ndof = y.size // 2
@@ -271,10 +271,8 @@ def derivatives(model, t, y, kind, peak, on_rail, dy, pos, vel, node_force, tens
             node_force[0, 0] -= tail_fx
             node_force[0, 1] -= tail_fy
             md = 0.0
-        acc = np.empty(3)
-        rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail[0] != 0, acc)
-        for k in range(ROCKET_DOF):
-            dy[ndof + k] = acc[k]
+        rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail[0] != 0,
+                             dy[ndof : ndof + ROCKET_DOF])
     else:
         for k in range(ROCKET_DOF):
             dy[k] = 0.0

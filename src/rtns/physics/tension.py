@@ -14,9 +14,12 @@ Laws:
       T_b(ε) = EA·ε²/(2ε_t)  for ε < ε_t,   EA·(ε − ε_t/2) beyond
   (slope rising smoothly from 0 to EA over the toe strain ε_t), followed on first loading; below the largest
   strain ε_p reached so far, unloading and reloading follow the softer curve
-      T_u(ε) = T_b(ε_p)·(ε/ε_p)^n,
-  rejoining the backbone at ε_p. n = ln 10 / ln 3 ≈ 2.1 puts the stress at 1/10 of the peak at 1/3 of the peak
-  strain, the paper's Figure 6 after cycling. Each new peak dissipates the area between the two curves.
+      T_u(ε) = T_b(ε_p)·f(ε/ε_p),   f(r) = (1 + a)·r² / (1 + a·r),
+  rejoining the backbone at ε_p. f(1) = 1, f rises monotonically, f(r) ≤ r (below the backbone), and a is set
+  by the stress ratio ρ left at a third of the peak strain, f(1/3) = ρ: a = (9ρ − 1)/(1 − 3ρ); ρ = 1/10,
+  the paper's Figure 6 after cycling, gives a = −1/7. (A power law r^n with n = ln 10/ln 3 fits the same
+  point; the rational form costs a division instead of a pow(), a third of a full step's time.) Each new
+  peak dissipates the area between the two curves.
 
 Material damping, T_d = β·EA·dε/dt (stiffness-proportional, so a material property independent of the
 mesh: β = 2ζ/ω_ref gives the damping ratio ζ at the reference frequency), is added by the element loop while
@@ -44,8 +47,9 @@ def law_arrays(law) -> tuple[int, np.ndarray]:
         params[0] = law.hysteresis_coefficient
         return PAPER_HYSTERESIS, params
     if law.kind == "memory":
+        ratio = law.unloading_stress_ratio
         params[0] = law.toe_strain
-        params[1] = law.unloading_exponent
+        params[1] = (9.0 * ratio - 1.0) / (1.0 - 3.0 * ratio)  # a of f(r) = (1 + a) r² / (1 + a r)
         return MEMORY, params
     raise ValueError(f"unknown tension law {law.kind!r}")
 
@@ -74,7 +78,9 @@ def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
             return 0.0
         if strain >= peak_strain:
             return backbone(params, axial_stiffness, strain)
-        return backbone(params, axial_stiffness, peak_strain) * (strain / peak_strain) ** params[1]
+        r = strain / peak_strain
+        a = params[1]
+        return backbone(params, axial_stiffness, peak_strain) * (1.0 + a) * r * r / (1.0 + a * r)
     # written without early returns: strains hover around zero in slack spans, and unpredictable branches
     # cost more than the arithmetic
     force = axial_stiffness * max(strain, 0.0)
@@ -97,12 +103,22 @@ def loading_strain(law_id, params, axial_stiffness, force):
 
 
 @njit(cache=True)
+def unloading_area(r, a):
+    """∫0^r s²/(1 + a·s) ds, the unloading curve's area in units of T_peak·ε_peak/(1 + a)."""
+    x = a * r
+    if abs(x) < 1e-3:  # the closed form cancels: its series to O(x⁴)
+        return r**3 * (1.0 / 3.0 - x / 4.0 + x * x / 5.0 - x**3 / 6.0)
+    return (0.5 * x * x - x + np.log1p(x)) / a**3
+
+
+@njit(cache=True)
 def energy_at_peak(law_id, params, axial_stiffness, rest_length, strain):
     """:func:`stored_energy` of one element whose present strain is its peak."""
     if strain <= 0.0:
         return 0.0
     if law_id == MEMORY:
-        return rest_length * backbone(params, axial_stiffness, strain) * strain / (params[1] + 1.0)
+        a = params[1]
+        return rest_length * backbone(params, axial_stiffness, strain) * strain * (1.0 + a) * unloading_area(1.0, a)
     return 0.5 * axial_stiffness * strain * strain * rest_length
 
 
@@ -111,7 +127,7 @@ def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_str
 
     Linear and eq. (41): ½·EA·ε²·l0 (the loading branch; eq. 41's unloading returns less, which the energy
     account books as hysteresis). Memory law: the area under the current unloading curve,
-    l0·T_b(ε_p)·ε_p/(n+1)·(ε/ε_p)^(n+1), with ε_p the peak including the present strain.
+    l0·T_b(ε_p)·ε_p·(1 + a)·∫0^(ε/ε_p) s²/(1 + a s) ds, with ε_p the peak including the present strain.
     """
     strain = np.maximum(np.asarray(strain, float), 0.0)
     energy = 0.5 * axial_stiffness * strain**2 * rest_length
@@ -120,8 +136,9 @@ def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_str
         p = params[memory]
         eps = strain[memory]
         peak = np.maximum(peak_strain[memory], eps)
-        toe, n, ea = p[:, 0], p[:, 1], axial_stiffness[memory]
+        toe, a, ea = p[:, 0], p[:, 1], axial_stiffness[memory]
         t_peak = np.where(peak < toe, ea * peak**2 / (2.0 * np.maximum(toe, 1e-300)), ea * (peak - 0.5 * toe))
         ratio = np.divide(eps, peak, out=np.zeros_like(eps), where=peak > 0)
-        energy[memory] = rest_length[memory] * t_peak * peak / (n + 1.0) * ratio ** (n + 1.0)
+        area = np.array([unloading_area(r, ak) for r, ak in zip(ratio, a)])
+        energy[memory] = rest_length[memory] * t_peak * peak * (1.0 + a) * area
     return energy

@@ -9,8 +9,8 @@ hold-back. Here they are combined with the state at the start and at the end:
 with hysteresis = element work + elastic energy of paid-out elements − ΔU_elastic (what the elements took in
 and will not give back), payout =
 the work of the hold-back less the kinetic, potential and elastic energy given to the paid-out nodes and
-their elements as they entered the line (for a λ·v² pick-up, half of it). The residual measures integration error and event jumps; it
-should be a small fraction of the thrust work.
+their elements as they entered the line (for a λ·v² pick-up, half of it). The residual measures integration
+error and event jumps; it should be a small fraction of the thrust work.
 """
 
 from __future__ import annotations

@@ -190,7 +190,8 @@ def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, 
                 break
             alpha *= 0.5
         x = trial
-    worst = free[np.argmax(np.abs(force_residual(x, masses, rest_lengths, stiffness, gravity, ground)[free]).max(axis=1))]
+    residual = force_residual(x, masses, rest_lengths, stiffness, gravity, ground)[free]
+    worst = free[np.argmax(np.abs(residual).max(axis=1))]
     raise StaticsError(
         f"Newton's method did not converge in {max_iterations} iterations: residual {norm:.3g} N "
         f"(tolerance {tol_N:.3g} N), worst at node {worst}"
