@@ -1,5 +1,6 @@
-"""Fixed-step time integration with the per-step rules: release of held nodes, blow-up checks, running
-extremes, landing detection and output sampling. Plain arrays only.
+"""Fixed-step time integration with the per-step rules: blow-up checks, the release of held bars, payout of
+stowed nodes, leaving the launch rail, running extremes, landing and rest detection, output sampling and the
+energy integrals. Plain arrays only.
 
 Integrators: classical RK4 (the paper's, Section 4) and symplectic (semi-implicit) Euler. The time loop
 runs in chunks so that the Python side can show progress; every piece of state that must survive between
