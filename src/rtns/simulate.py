@@ -100,9 +100,9 @@ def initial_state(system: System) -> np.ndarray:
     return y
 
 
-def choose_step(config: SystemConfig, system: System, bridle_stiffness: float = 0.0) -> StepChoice:
+def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoice:
     num = config.numerics
-    rate = highest_rate(system, bridle_stiffness, ground_stiffness_per_mass(config))
+    rate = highest_rate(system, bridle_stiffness=model.bridle[1], ground_omega2=model.ground[1])
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -125,7 +125,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     """Simulate a validated configuration from t = 0 until landing (by default) or t_end."""
     system = build_system(config)
     model = make_model(config, system)
-    step = choose_step(config, system, model.bridle[1])
+    step = choose_step(config, system, model)
     num = config.numerics
     y = initial_state(system)
     kind = system.node_kind.copy()
@@ -194,10 +194,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         stopped={integrators.LANDED: "landed", integrators.AT_REST: "at rest"}.get(code, "t_end"),
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
-        energy=energy_account(
-            system, y0, y, peak, energy, float(energy[integrators.INJECTED]),
-            float(energy[integrators.INJECTED_ELASTIC]), model.bridle[:2],
-        ),
+        energy=energy_account(system, y0, y, peak, energy, model.bridle[:2]),
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)
 

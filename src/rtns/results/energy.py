@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from rtns.core.equations import P_AERO, P_DAMPING, P_ELASTIC, P_GROUND, P_PAYOUT, P_THRUST, ROCKET_DOF
+from rtns.core.integrators import INJECTED, INJECTED_ELASTIC
 from rtns.physics.tension import stored_energy
 
 
@@ -52,9 +53,11 @@ def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
     return {"kinetic_J": kinetic, "potential_J": potential, "elastic_J": elastic + elastic_bridle}
 
 
-def energy_account(system, y_start, y_end, peak, integrated, injected, injected_elastic, bridle=(0.0, 0.0)):
-    """Energy account between two states from the integrated power terms and the energy given to paid-out
-    nodes (kinetic + potential) and to their elements (elastic) as they entered (rtns.core.integrators)."""
+def energy_account(system, y_start, y_end, peak, integrated, bridle=(0.0, 0.0)):
+    """Energy account between two states from the kernel's `energy` array (rtns.core.integrators): the
+    integrated power terms, then the energy given to paid-out nodes (kinetic + potential) and to their
+    elements (elastic) as they entered."""
+    injected, injected_elastic = float(integrated[INJECTED]), float(integrated[INJECTED_ELASTIC])
     start = mechanical_energy(system, y_start, np.zeros_like(peak), bridle)
     end = mechanical_energy(system, y_end, peak, bridle)
     delta = {k: end[k] - start[k] for k in start}

@@ -29,7 +29,7 @@ class RunInfo:
     rate_max_per_s: float
     steps: int
     wall_time_s: float
-    stopped: str  # "landed" or "t_end"
+    stopped: str  # "landed", "at rest" or "t_end"
     track: dict[str, float]  # running extremes and event times from the kernel
     release_time_s: np.ndarray  # (n,) NaN where a node was never released
     energy: dict[str, float]  # the energy account (rtns.results.energy)
