@@ -42,6 +42,16 @@ def _bridle(config: SystemConfig, system: System) -> tuple[float, float, float]:
     return tow.length_m, tow.stiffness_N_per_m, 2.0 * tow.damping_ratio * math.sqrt(tow.stiffness_N_per_m * m)
 
 
+def _entry_speed_fraction(system: System) -> np.ndarray:
+    """The fraction of the line's speed at which each stowed node enters the line at the mouth.
+
+    While an element leaves the mouth its hold-back λ·v² pays for one segment of line moving at v, so a plain
+    node enters at the line's speed. A supporting bar lies at rest in the pile until its belt snatches it
+    (the snatch, time M/√(EA·λ), is resolved by mesh.bar_grading_levels): its node enters with the momentum
+    of its belt share alone, (m − M_bar)·v, so no momentum appears from nothing."""
+    return 1.0 - system.node_bar_mass / system.node_mass
+
+
 def make_model(config: SystemConfig, system: System) -> Model:
     r = system.rocket
     env = config.environment
@@ -58,6 +68,7 @@ def make_model(config: SystemConfig, system: System) -> Model:
         law_params=system.law_params,
         damping_time=system.damping_time,
         linear_density=system.linear_density,
+        entry_speed_fraction=_entry_speed_fraction(system),
         drag_normal_width=system.drag_normal_width,
         drag_tangential_width=system.drag_tangential_width,
         gravity=float(system.gravity),
@@ -84,6 +95,7 @@ def make_model(config: SystemConfig, system: System) -> Model:
         rail=(rail.length_m, *r.centroid, r.pitch) if rail else (0.0, 0.0, 0.0, 0.0),
         bridle=_bridle(config, system),
         mouth=(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N) if stow else (0.0, 0.0, 0.0),
+        implicit_damping=config.numerics.material_damping == "implicit" and bool(np.any(system.damping_time > 0)),
     )
 
 
@@ -102,7 +114,8 @@ def initial_state(system: System) -> np.ndarray:
 
 def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoice:
     num = config.numerics
-    rate = highest_rate(system, bridle_stiffness=model.bridle[1], ground_omega2=model.ground[1])
+    rate = highest_rate(system, bridle_stiffness=model.bridle[1], ground_omega2=model.ground[1],
+                        implicit_damping=model.implicit_damping)
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:

@@ -259,6 +259,11 @@ class Stowage(Strict):
 
 class Mesh(Strict):
     segment_length_m: Positive = Field(0.25, description="target segment length; each section is split evenly")
+    bar_grading_levels: int = Field(
+        0, ge=0, le=10,
+        description="halve the segments on either side of every supporting bar this many times towards it "
+        "(L/2, L/4, …): resolves the bar's snatch, whose time M/√(EA·λ) is a few ms",
+    )
 
 
 class Release(Strict):
@@ -279,6 +284,11 @@ class Release(Strict):
 
 class Numerics(Strict):
     integrator: Literal["rk4", "symplectic_euler"] = "rk4"
+    material_damping: Literal["implicit", "explicit"] = Field(
+        "implicit",
+        description="implicit: the elements' material damping is applied after each step by backward Euler "
+        "along the chain (rtns.core.damping), so it never limits the step; explicit: inside the integrator",
+    )
     dt_s: Positive | None = Field(None, description="fixed step; None: the stable-step rule (rtns.core.stepping)")
     safety_factor: float = Field(0.5, gt=0, le=1, description="fraction of the integrator's stability limit")
     t_end_s: Positive = 10.0
@@ -325,8 +335,10 @@ class SystemConfig(Strict):
         for held in self.release.held_sections:
             if held not in names:
                 raise ValueError(f"release.held_sections: no section named {held!r} (sections: {names})")
-        if any(s.supporting_bar_mass_kg is not None for s in self.sections) and self.container is None:
-            raise ValueError("container: sections with supporting bars need a [container] to hang them in")
+        stowed = set(self.stowage.sections) if self.stowage else set()
+        on_rails = [s.name for s in self.sections if s.supporting_bar_mass_kg is not None and s.name not in stowed]
+        if on_rails and self.container is None:
+            raise ValueError(f"container: sections with supporting bars on rails ({on_rails}) need a [container]")
         if self.rocket.centroid_y_m <= 0:
             raise ValueError("rocket.centroid_y_m: the rocket must start above the ground (y > 0)")
         if self.launch_rail is not None:
@@ -343,8 +355,6 @@ class SystemConfig(Strict):
                     f"stowage.sections: must be the first sections in order from the rocket, got {stowed} "
                     f"(sections: {names})"
                 )
-            if any(self.section(n).supporting_bar_mass_kg is not None for n in stowed):
-                raise ValueError("stowage.sections: sections with supporting bars hang on rails, not stowed")
         return self
 
     @model_validator(mode="after")

@@ -53,6 +53,7 @@ Model = namedtuple(
         "law_params",  # (n-1, k)
         "damping_time",  # (n-1,) s: β of T_d = β·EA·dε/dt
         "linear_density",  # (n-1,) kg/m, for the payout's λ·v²
+        "entry_speed_fraction",  # (n,): a stowed node enters moving at this fraction of the line's speed
         "drag_normal_width",  # (n-1,) m: C_n·w
         "drag_tangential_width",  # (n-1,) m: C_t·w
         "gravity",  # m/s²
@@ -70,6 +71,7 @@ Model = namedtuple(
         "rail",  # (length, x0, y0, θ0); length 0: none
         "bridle",  # (length, stiffness, damping coefficient); length 0: rigid tow
         "mouth",  # (x, y, holding force)
+        "implicit_damping",  # bool: material damping left to rtns.core.damping, except next to the tow point
     ],
 )
 
@@ -117,7 +119,7 @@ def element_forces(model, pos, vel, kind, peak, node_force, element_tension, ele
             ea = model.axial_stiffness[e]
             t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
             t = t_el
-            if strain > 0.0:
+            if strain > 0.0 and not (model.implicit_damping and kind[e] != ATTACHED):
                 t = max(0.0, t_el + model.damping_time[e] * ea * ldot / l0)
             power[P_ELASTIC] += t_el * ldot
             power[P_DAMPING] -= (t - t_el) * ldot

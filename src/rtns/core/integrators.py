@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rtns.core.damping import damp_velocities
 from rtns.core.equations import N_POWER, ROCKET_DOF, derivatives, tail_point
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 from rtns.physics.tension import energy_at_peak, loading_strain
@@ -91,11 +92,12 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
         mouth_y = y[b + 1]
         y[b] = y[a] - length * wx
         y[b + 1] = y[a + 1] - length * wy
-        y[ndof + b] = speed * wx
-        y[ndof + b + 1] = speed * wy
+        entry_speed = speed * model.entry_speed_fraction[e + 1]
+        y[ndof + b] = entry_speed * wx
+        y[ndof + b + 1] = entry_speed * wy
         peak[e] = max(peak[e], strain)
         m = model.node_mass[e + 1]
-        energy[INJECTED] += 0.5 * m * speed * speed + m * model.gravity * (y[b + 1] - mouth_y)
+        energy[INJECTED] += 0.5 * m * entry_speed * entry_speed + m * model.gravity * (y[b + 1] - mouth_y)
         energy[INJECTED_ELASTIC] += energy_at_peak(
             model.law_id[e], params, model.axial_stiffness[e], model.rest_length[e], strain
         )
@@ -217,7 +219,8 @@ def advance(
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
     Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the release of held bars
-    (Section 3.3.2), payout of stowed nodes, the rail, running extremes, landing and rest; then one step.
+    (Section 3.3.2), payout of stowed nodes, the rail, running extremes, landing and rest; then one step,
+    followed by the implicit material damping (rtns.core.damping) when the model asks for it.
     Samples every step index (counted from step0) divisible by sample_every into out_*; status receives
     [code, steps taken, samples written, index of the offending node/element].
     """
@@ -233,6 +236,10 @@ def advance(
     k3 = np.empty_like(y)
     k4 = np.empty_like(y)
     stage = np.empty_like(y)
+    diag = np.empty((n, 2, 2))
+    upper = np.empty((max(n - 1, 0), 2, 2))
+    lower = np.empty((max(n - 1, 0), 2, 2))
+    rhs = np.empty((n, 2))
     ndof = y.size // 2
     stop_mode = int(settings[STOP_MODE])
     n_out = 0
@@ -296,6 +303,8 @@ def advance(
                 y[j] += dt * y[ndof + j]
             for j in range(N_POWER):
                 energy[j] += dt * power[0, j]
+        if model.implicit_damping:
+            damp_velocities(model, y, kind, dt, energy, diag, upper, lower, rhs)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0

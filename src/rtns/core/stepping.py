@@ -8,7 +8,8 @@ The chain's highest angular frequency is bounded by Gershgorin's theorem on M⁻
 smaller, and ω_g is the ground contact's frequency). The attached tow point moves with the rocket, so its
 mass there is M_d plus the rocket's effective mass at the tail across the axis, 1 / (1/m0 + l0²/J0).
 Stiffness-proportional material damping (β_e) is bounded the same way, 2ζ_i·ω_i ≤ 2·Σ_e β_e·k_e / m_i; an
-overdamped mode's fast root is ω_i·(ζ_i + √(ζ_i² − 1)). With r_max the largest of these rates, an explicit integrator is
+overdamped mode's fast root is ω_i·(ζ_i + √(ζ_i² − 1)); damping integrated implicitly (rtns.core.damping)
+limits nothing. With r_max the largest of these rates, an explicit integrator is
 stable for r·dt below its limit (classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78;
 symplectic Euler: 2); the step is
 
@@ -28,16 +29,21 @@ from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0}
 
 
-def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0) -> float:
-    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s)."""
+def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+                 implicit_damping: bool = False) -> float:
+    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s). With ``implicit_damping``
+    only the damping left to the explicit step counts: the element at an attached tow point."""
     k = system.axial_stiffness / system.rest_length
     node_stiffness = np.zeros(system.n_nodes)
     node_stiffness[:-1] += k
     node_stiffness[1:] += k
     node_stiffness[0] += bridle_stiffness
+    explicit = system.damping_time * k  # β_e·k_e
+    if implicit_damping:
+        explicit = np.where(system.node_kind[:-1] == ATTACHED, explicit, 0.0)
     node_damping = np.zeros(system.n_nodes)  # Σ_e β_e·k_e, the damping matrix's Gershgorin row
-    node_damping[:-1] += system.damping_time * k
-    node_damping[1:] += system.damping_time * k
+    node_damping[:-1] += explicit
+    node_damping[1:] += explicit
     mass = system.node_mass.astype(float).copy()
     rocket = system.rocket
     if rocket is not None and system.node_kind[0] == ATTACHED:

@@ -62,6 +62,7 @@ class System:
     drag_normal_width: np.ndarray  # C_n·w (m)
     drag_tangential_width: np.ndarray  # C_t·w (m)
     node_drag_area: np.ndarray  # C_d·A of a bar (m²)
+    node_bar_mass: np.ndarray  # mass of a supporting bar on its node (kg), part of node_mass
     law_id: np.ndarray
     law_params: np.ndarray
     element_section: np.ndarray
@@ -92,23 +93,16 @@ def build_system(config: SystemConfig) -> System:
     """Assemble the chain, lay it out and solve its initial draped state."""
     times, forces = _thrust_table(config)
     rocket = _rocket_body(config)
+    _check_anchors_above_ground(config)
     parts = _chain_parts(config) if config.chain is not None else _line_parts(config, rocket)
     position = parts["position"]
     if parts["solve_statics"]:
-        anchored = parts["anchored"]
-        try:
-            solution = solve_draped_state(
-                position, parts["node_mass"], parts["rest_length"], parts["axial_stiffness"],
-                config.environment.gravity_mps2, anchored, ground=ground_stiffness_per_mass(config),
-            )
-        except StaticsError as err:
-            raise ConfigError(f"initial draped state (eq. 43): {err}") from None
-        position, residual, iterations = solution.position, solution.residual_N, solution.newton_iterations
+        position, residual, iterations = _draped_state(config, parts, rocket)
     else:
         residual = iterations = None
     fields = {k: parts[k] for k in (
         "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "damping_time",
-        "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "law_id",
+        "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "node_bar_mass", "law_id",
         "law_params", "tow_elements", "retaining_elements",
     )}
     return System(
@@ -125,6 +119,74 @@ def build_system(config: SystemConfig) -> System:
         statics_iterations=iterations,
         section_names=tuple(parts["section_names"]),
     )
+
+
+def _statics_problem(config: SystemConfig, parts: dict, rocket: RocketBody | None) -> dict:
+    """What the kernel integrates at t = 0, for statics: the anchors are the nodes the kernel does not move
+    (every kind but FREE), each element's own law, the payout element's hold-back (the holding force on the
+    last free node towards the first stowed one: rtns.core.equations.element_forces) and, with a bridle, the
+    strap from the tail to the free node 0 (rtns.core.equations.bridle_pull)."""
+    kind = parts["node_kind"]
+    n = kind.size
+    hold_back = np.full(n - 1, np.nan)
+    if config.stowage is not None:
+        payout = np.flatnonzero((kind[1:] == kinds.STOWED) & (kind[:-1] != kinds.STOWED))
+        hold_back[payout] = config.stowage.holding_force_N
+    strap = None
+    tow = config.rocket.tow if config.rocket is not None else None
+    if config.chain is None and tow is not None and tow.kind == "bridle" and kind[0] == kinds.FREE:
+        strap = (rocket.tail(), tow.length_m, tow.stiffness_N_per_m)
+    return dict(
+        anchored=kind != kinds.FREE,
+        law_id=parts["law_id"],
+        law_params=parts["law_params"],
+        hold_back=hold_back,
+        strap=strap,
+    )
+
+
+def _draped_state(config: SystemConfig, parts: dict, rocket: RocketBody | None):
+    """The initial draped state (eq. 43) under the kernel's forces; (position, residual N, iterations)."""
+    problem = _statics_problem(config, parts, rocket)
+    names = np.array(parts["element_section"])
+    _check_spans(parts["position"], problem["anchored"], parts["rest_length"], names,
+                 hold_back=problem["hold_back"], strap=problem["strap"])
+    try:
+        solution = solve_draped_state(
+            parts["position"], parts["node_mass"], parts["rest_length"], parts["axial_stiffness"],
+            config.environment.gravity_mps2, problem["anchored"], ground=ground_stiffness_per_mass(config),
+            law_id=problem["law_id"], law_params=problem["law_params"], hold_back=problem["hold_back"],
+            strap=problem["strap"], element_names=names,
+        )
+    except StaticsError as err:
+        raise ConfigError(f"initial draped state (eq. 43): {err}") from None
+    return solution.position, solution.residual_N, solution.newton_iterations
+
+
+def _check_anchors_above_ground(config: SystemConfig) -> None:
+    """With ground contact, a point the line is anchored to may not be below the ground: the line there would
+    be pushed out of it by the penalty at full stiffness (a blow-up at t = 0, not a layout)."""
+    if config.ground is None:
+        return
+    below = []
+    if config.chain is not None:
+        for i, p in enumerate(config.chain.nodes):
+            if (p.fixed or p.held) and p.y_m < 0:
+                below.append((f"chain.nodes.{i}.y_m", p.y_m, "an anchored node"))
+    else:
+        if config.fixing_point.y_m < 0:
+            below.append(("fixing_point.y_m", config.fixing_point.y_m, "the fixing point"))
+        bars = any(s.supporting_bar_mass_kg is not None for s in config.sections)
+        if bars and config.release.hold_supporting_bars and config.container.rail_height_m < 0:
+            below.append(("container.rail_height_m", config.container.rail_height_m, "the supporting bars' rails"))
+        if config.stowage is not None and config.stowage.mouth_y_m < 0:
+            below.append(("stowage.mouth_y_m", config.stowage.mouth_y_m, "the container mouth"))
+    if below:
+        field, value, what = below[0]
+        raise ConfigError(
+            f"{field}: {what} is at y = {value:g} m, below the ground (y = 0) that [ground] puts under the line; "
+            "an anchor must be at or above it (raise it, or remove [ground])"
+        )
 
 
 def ground_stiffness_per_mass(config: SystemConfig) -> float:
@@ -191,31 +253,36 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
     sections = config.sections
     rest, elem_sec = [], []
     node_mass = [config.rocket.tow_fitting_mass_kg]
-    node_section, is_bar, drag_area = [sections[0].name], [False], [0.0]
+    node_section, is_bar, drag_area, bar_mass = [sections[0].name], [False], [0.0], [0.0]
     held_sections = set(config.release.held_sections)
     stowed_sections = set(config.stowage.sections) if config.stowage else set()
     held_nodes, stowed_nodes = [], []
 
     def add_bar(s):
         node_mass[-1] += s.supporting_bar_mass_kg
+        bar_mass[-1] += s.supporting_bar_mass_kg
         drag_area[-1] += s.supporting_bar_drag_area_m2
         is_bar[-1] = True
 
+    levels = config.mesh.bar_grading_levels
     for k, s in enumerate(sections):
         target = s.segment_length_m or config.mesh.segment_length_m
         n_seg = max(1, round(s.length_m / target))
-        seg_len = s.length_m / n_seg
+        has_bars = s.supporting_bar_mass_kg is not None
+        bar_follows = k + 1 < len(sections) and sections[k + 1].supporting_bar_mass_kg is not None
+        lengths = _unit_segments(s.length_m, n_seg, has_bars, has_bars or bar_follows, levels)
         if s.supporting_bar_mass_kg is not None:
             add_bar(s)
             node_section[-1] = s.name
         for _ in range(s.units):
-            for _ in range(n_seg):
+            for seg_len in lengths:
                 half = 0.5 * s.linear_density_kg_per_m * seg_len
                 node_mass[-1] += half
                 node_mass.append(half)
                 node_section.append(s.name)
                 is_bar.append(False)
                 drag_area.append(0.0)
+                bar_mass.append(0.0)
                 if s.name in held_sections:
                     held_nodes.append(len(node_mass) - 1)
                 if s.name in stowed_sections:
@@ -239,10 +306,14 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
         velocity[0] = rocket.tail_velocity()
     position[-1] = (config.fixing_point.x_m, config.fixing_point.y_m)
     kind[-1] = kinds.FIXED
+    # bars of sections on rails hang there, the k-th bar of the line k spacings behind the first; bars of
+    # stowed sections wait in the pile
     bars = np.flatnonzero(is_bar)
+    on_rails = ~np.isin(bars, stowed_nodes)
+    bars = bars[on_rails]
     if bars.size:
         c = config.container
-        position[bars, 0] = c.first_bar_x_m - c.bar_spacing_m * np.arange(bars.size)
+        position[bars, 0] = c.first_bar_x_m - c.bar_spacing_m * np.flatnonzero(on_rails)
         position[bars, 1] = c.rail_height_m
         if config.release.hold_supporting_bars:
             kind[bars] = kinds.HELD
@@ -262,6 +333,7 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
     return dict(
         node_mass=np.array(node_mass),
         node_drag_area=np.array(drag_area),
+        node_bar_mass=np.array(bar_mass),
         position=position,
         velocity=velocity,
         node_kind=kind,
@@ -275,6 +347,23 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
         solve_statics=True,
         section_names=names,
     )
+
+
+def _unit_segments(length: float, n_seg: int, graded_start: bool, graded_end: bool, levels: int) -> list[float]:
+    """Segment lengths of one unit: ``n_seg`` equal segments, the first (``graded_start``) and the last
+    (``graded_end``) split geometrically towards the unit's end, halving ``levels`` times, where a supporting
+    bar sits: L/2, L/4, …, L/2^levels, L/2^levels sum to one segment L."""
+    seg = length / n_seg
+
+    def towards_end(piece: float) -> list[float]:
+        return [piece / 2**j for j in range(1, levels + 1)] + [piece / 2**levels]
+
+    if levels == 0 or not (graded_start or graded_end):
+        return [seg] * n_seg
+    if n_seg == 1 and graded_start and graded_end:
+        return towards_end(seg / 2)[::-1] + towards_end(seg / 2)
+    middle = [seg] * (n_seg - graded_start - graded_end)
+    return (towards_end(seg)[::-1] if graded_start else []) + middle + (towards_end(seg) if graded_end else [])
 
 
 def _stowed_nodes(config: SystemConfig, first: np.ndarray, rest_length: np.ndarray, candidates: np.ndarray):
@@ -292,17 +381,31 @@ def _stowed_nodes(config: SystemConfig, first: np.ndarray, rest_length: np.ndarr
     return inside
 
 
-def _check_spans(position, anchored, rest_length, element_section, max_strain=0.02):
-    """A span whose anchors lie farther apart than its line can stretch is an impossible layout."""
+def _check_spans(position, anchored, rest_length, element_section, max_strain=0.02, *, hold_back=None,
+                 strap=None):
+    """A span whose anchors lie farther apart than its line can stretch is an impossible layout.
+
+    A span that ends in the payout (``hold_back``: the element to the container mouth pulls with a constant
+    force, whatever its length) can reach any distance; with a ``strap`` (tail, length, stiffness) the first
+    span starts at the tail and its line includes the strap."""
     anchors = np.flatnonzero(anchored)
+    points = np.asarray(position, float)
+    lengths = np.asarray(rest_length, float)
+    if strap is not None and not anchored[0]:
+        anchors = np.concatenate(([-1], anchors))
     for a, b in zip(anchors[:-1], anchors[1:]):
-        chord = float(np.hypot(*(position[b] - position[a])))
-        length = float(rest_length[a:b].sum())
+        first = max(a, 0)
+        if hold_back is not None and np.any(np.isfinite(hold_back[first:b])):
+            continue
+        start = np.asarray(strap[0], float) if a < 0 else points[a]
+        chord = float(np.hypot(*(points[b] - start)))
+        length = float(lengths[first:b].sum()) + (strap[1] if a < 0 else 0.0)
         if chord > length * (1.0 + max_strain):
-            names = ", ".join(dict.fromkeys(element_section[a:b]))
+            names = ", ".join(dict.fromkeys(element_section[first:b]))
+            start_name = "the rocket's tail" if a < 0 else f"node {a}"
             raise ConfigError(
-                f"impossible layout: the line between nodes {a} and {b} ({names}) is {length:.3f} m long but "
-                f"its ends are {chord:.3f} m apart before launch (more than {max_strain:.0%} stretch); "
+                f"impossible layout: the line between {start_name} and node {b} ({names}) is {length:.3f} m long "
+                f"but its ends are {chord:.3f} m apart before launch (more than {max_strain:.0%} stretch); "
                 "lengthen the section or move the container, rocket or fixing point"
             )
 
@@ -334,6 +437,7 @@ def _chain_parts(config: SystemConfig) -> dict:
     return dict(
         node_mass=np.array([p.mass_kg for p in chain.nodes]),
         node_drag_area=np.zeros(n),
+        node_bar_mass=np.zeros(n),
         position=position,
         velocity=velocity,
         node_kind=kind,

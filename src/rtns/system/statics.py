@@ -1,17 +1,40 @@
-"""The initial draped state: static equilibrium of the chain between its anchors, eq. (43).
+"""The initial draped state: static equilibrium of the chain under the forces the kernel integrates, eq. (43).
 
-With every velocity and acceleration zero, eq. (43) says each free lumped mass balances its weight against
-the tensions of its two elements. Anchors (the rocket's tow point, the supporting bars on their rails, the
-fixing point) are given; the spans between consecutive anchors are solved
+With every velocity zero, eq. (43) says each free lumped mass balances its weight against the forces of its two
+elements and, below y = 0, the ground. Statics uses exactly the forces that ``rtns.core.equations`` applies at
+t = 0 (its kernel is not imported here; ``tests/test_statics_layouts.py`` checks the agreement node by node):
 
-1. span by span, exactly, for a discrete elastic chain (shooting on the two unknowns H, V0: the horizontal
-   tension is constant along a span and the vertical tension grows by each node's weight), started from the
-   inextensible continuous catenary, then
-2. all together by Newton's method on the force residual with the analytic tangent stiffness — the paper's
-   method — whose final residual is reported.
+* each element's own law on first loading (no load memory yet): linear T = EA·ε for ``LINEAR`` and the
+  loading branch of ``PAPER_HYSTERESIS``; the backbone of ``MEMORY``, with its quadratic toe
+  T = EA·ε²/(2ε_t) below the toe strain ε_t and EA·(ε − ε_t/2) beyond (rtns.physics.tension.backbone);
+  tension only;
+* a bridle: node 0 is free, hanging from the rocket's tail on a tension-only strap, T = k·(l − l_s);
+* the payout: the element from the last free node to the first stowed one does not stretch, it holds the free
+  node back towards the container mouth with the constant holding force (the λ·v² term is zero at rest);
+* the ground: a penalty support m·ω_g²·(−y) below y = 0 on every free node; friction is zero at rest, so line
+  lying on the ground is either slack or carries the same horizontal tension as the line hanging above it.
 
-Statics uses the loading branch of each law: linear, tension-only T = EA·ε (the paper's eqs. 39/41 while
-stretching).
+These forces derive from a potential that is convex in the node positions (each element's energy is convex and
+non-decreasing in its length, the strap and the ground are convex penalties, the hold-back's potential H·|x − mouth|
+is convex), so every equilibrium is a minimum of the total potential energy and the solver minimises it:
+
+1. a first guess span by span between consecutive anchors (the tow point or the tail, the supporting bars on
+   their rails, the container mouth, the fixing point): the discrete elastic chain solved exactly by shooting
+   on its end tension (H, V0) with each element's own law (a nested bracketed search where the direct root
+   finder fails: deep, narrow or vertical spans); a span that would hang below the ground hangs vertically
+   from its anchors and lies on the ground in between if it is long enough, else its nodes below y = 0 are put
+   on the ground; the line to the container mouth is laid towards it;
+2. Newton's method on the whole chain with the analytic tangent stiffness (the toe's EA·ε/ε_t, zero while
+   slack), made globally convergent by a Levenberg–Marquardt damping accepted on the decrease of the
+   potential energy; failing that
+3. dynamic relaxation (pseudo-dynamics with kinetic damping, fictitious masses from each node's stiffness)
+   with the same forces, then Newton again; failing that
+4. continuation: the ground raised in steps from below the line hanging free to y = 0, Newton at each step.
+
+Newton stops when no free node is left with an acceleration above ``tol_acceleration`` (1e-9 m/s²), or, where the
+rounding of the positions makes that unreachable (one unit in the last place of a coordinate of a stiff steel
+rope moves its nodes' force by ~1e-8 N), when it no longer improves; the largest force left on a free node is
+reported as ``statics_residual_N``.
 """
 
 from __future__ import annotations
@@ -20,9 +43,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
-import scipy.sparse
-import scipy.sparse.linalg
+
+from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS
+
+FOLDED = 1e-9  # an element shorter than this fraction of its rest length has no direction: no force (kernel rule)
 
 
 class StaticsError(RuntimeError):
@@ -32,9 +58,313 @@ class StaticsError(RuntimeError):
 @dataclass(frozen=True)
 class StaticSolution:
     position: np.ndarray  # (n, 2)
-    tension: np.ndarray  # (n - 1,)
+    tension: np.ndarray  # (n - 1,): the kernel's tension at t = 0 (the hold-back's for the payout element)
     residual_N: float  # largest force imbalance on a free node
     newton_iterations: int
+    max_acceleration: float = 0.0  # largest |force| / mass of a free node (m/s²)
+    method: str = "newton"  # which stage found it: newton, dynamic relaxation, continuation
+
+
+# --- element laws (first loading, no memory) -----------------------------------------------------------------
+
+
+def toe_strains(law_id, law_params, n_elements: int) -> np.ndarray:
+    """ε_t of each element's loading curve: the memory law's toe strain, 0 for the linear laws (whose loading
+    branch is the backbone with no toe)."""
+    if law_id is None:
+        return np.zeros(n_elements)
+    law_id = np.asarray(law_id)
+    unknown = ~np.isin(law_id, (LINEAR, PAPER_HYSTERESIS, MEMORY))
+    if np.any(unknown):
+        raise StaticsError(f"tension law id {int(law_id[unknown][0])} has no loading curve in statics")
+    return np.where(law_id == MEMORY, np.asarray(law_params, float)[:, 0], 0.0)
+
+
+def loading_tension(strain, stiffness, toe):
+    """T(ε) and dT/dε on first loading: 0 while slack, EA·ε²/(2ε_t) on the toe, EA·(ε − ε_t/2) beyond."""
+    strain = np.asarray(strain, float)
+    safe_toe = np.where(toe > 0, toe, 1.0)
+    on_toe = strain < toe
+    taut = strain > 0
+    force = np.where(on_toe, stiffness * strain * strain / (2.0 * safe_toe), stiffness * (strain - 0.5 * toe))
+    slope = np.where(on_toe, stiffness * strain / safe_toe, stiffness)
+    return np.where(taut, force, 0.0), np.where(taut, slope, 0.0)
+
+
+def loading_energy(strain, stiffness, toe, rest_length):
+    """Elastic energy l0·∫T dε stored on first loading (J)."""
+    strain = np.asarray(strain, float)
+    safe_toe = np.where(toe > 0, toe, 1.0)
+    toe_part = stiffness * strain**3 / (6.0 * safe_toe)
+    beyond = stiffness * (toe**2 / 6.0 + 0.5 * (strain**2 - toe**2) - 0.5 * toe * (strain - toe))
+    return rest_length * np.where(strain > 0, np.where(strain < toe, toe_part, beyond), 0.0)
+
+
+def loading_strain(force, stiffness, toe):
+    """Inverse of :func:`loading_tension` for T ≥ 0 (vectorised rtns.physics.tension.loading_strain)."""
+    force = np.maximum(np.asarray(force, float), 0.0)
+    on_toe = force < 0.5 * stiffness * toe
+    return np.where(on_toe, np.sqrt(2.0 * toe * force / stiffness), force / stiffness + 0.5 * toe)
+
+
+# --- the chain and its forces ---------------------------------------------------------------------------------
+
+
+class _Chain:
+    """The static problem: nodes (anchored or free), elements (elastic or constant hold-back), weight, ground."""
+
+    def __init__(self, masses, rest, stiffness, toe, pull, anchored, gravity, ground):
+        self.mass = np.asarray(masses, float)
+        self.rest = np.asarray(rest, float)
+        self.ea = np.asarray(stiffness, float)
+        self.toe = np.asarray(toe, float)
+        self.pull = np.asarray(pull, float)  # NaN: elastic element; else its constant tension
+        self.is_pull = np.isfinite(self.pull)
+        self.free = ~np.asarray(anchored, bool)
+        self.free_nodes = np.flatnonzero(self.free)
+        self.gravity = float(gravity)
+        self.ground = float(ground)
+        self.floor = 0.0  # the ground's level; raised from below in the continuation
+        index = -np.ones(self.mass.size, dtype=int)
+        index[self.free_nodes] = np.arange(self.free_nodes.size)
+        self.index = index
+        self.m_free = self.mass[self.free_nodes]
+
+    # element state, written in the kernel's order of operations (rtns.core.equations.element_forces)
+    def elements(self, x):
+        dx = x[1:, 0] - x[:-1, 0]
+        dy = x[1:, 1] - x[:-1, 1]
+        length = np.sqrt(dx * dx + dy * dy)
+        strain = (length - self.rest) / self.rest
+        folded = length <= FOLDED * self.rest
+        safe = np.where(folded, 1.0, length)
+        ux = np.where(folded, 0.0, dx / safe)
+        uy = np.where(folded, 0.0, dy / safe)
+        tension, slope = loading_tension(strain, self.ea, self.toe)
+        tension = np.where(self.is_pull, self.pull, tension)
+        slope = np.where(self.is_pull, 0.0, slope)
+        tension = np.where(folded, 0.0, tension)
+        slope = np.where(folded, 0.0, slope)
+        return length, strain, ux, uy, tension, slope, folded
+
+    def forces(self, x):
+        """Net force on every node (zero on anchors)."""
+        _, _, ux, uy, tension, _, _ = self.elements(x)
+        force = np.zeros_like(x)
+        force[:, 1] = -self.mass * self.gravity
+        fx, fy = tension * ux, tension * uy
+        force[:-1, 0] += fx
+        force[:-1, 1] += fy
+        force[1:, 0] -= fx
+        force[1:, 1] -= fy
+        if self.ground > 0:
+            below = x[:, 1] < self.floor
+            force[:, 1] += np.where(below, self.mass * (self.ground * (self.floor - x[:, 1])), 0.0)
+        force[~self.free] = 0.0
+        return force
+
+    def free_forces(self, x):
+        return self.forces(x)[self.free_nodes]
+
+    def accelerations(self, x):
+        f = self.free_forces(x)
+        return np.hypot(f[:, 0], f[:, 1]) / self.m_free
+
+    def energy_terms(self, x):
+        """Each element's, each free node's gravity and ground potential, as arrays (their sum is the total)."""
+        length, strain, _, _, _, _, _ = self.elements(x)
+        elastic = np.where(self.is_pull, np.nan_to_num(self.pull) * length,
+                           loading_energy(strain, self.ea, self.toe, self.rest))
+        y = x[self.free_nodes, 1]
+        m = self.m_free
+        ground = 0.5 * m * self.ground * np.maximum(self.floor - y, 0.0) ** 2 if self.ground > 0 else 0.0 * y
+        return elastic, ground
+
+    def energy_change(self, x, step):
+        """Π(x + step) − Π(x), summed term by term so that small changes are not lost in the total."""
+        e0, g0 = self.energy_terms(x)
+        x1 = x.copy()
+        x1[self.free_nodes] += step
+        e1, g1 = self.energy_terms(x1)
+        gravity = self.gravity * float(self.m_free @ step[:, 1])
+        return float(np.sum(e1 - e0) + np.sum(g1 - g0)) + gravity, float(np.sum(np.abs(e0)) + np.sum(g0))
+
+    def stiffness_band(self, x):
+        """K = −∂F/∂x over the free nodes' coordinates, in the upper banded form of scipy.linalg.solveh_banded
+        (4 rows; free node j has coordinates 2j, 2j+1; consecutive free nodes of the chain are coupled).
+
+        Element: K_e = (T/l)(I − uuᵀ) + (dT/dl)·uuᵀ (dT/dl = 0 while slack and for the hold-back); ground:
+        m·ω_g² on y below it."""
+        length, _, ux, uy, tension, slope, folded = self.elements(x)
+        geo = np.where(folded, 0.0, tension / np.where(folded, 1.0, length))
+        axial = slope / self.rest
+        kxx = geo * (1 - ux * ux) + axial * ux * ux
+        kyy = geo * (1 - uy * uy) + axial * uy * uy
+        kxy = (axial - geo) * ux * uy
+        nf = self.free_nodes.size
+        dxx, dyy, dxy = np.zeros(nf), np.zeros(nf), np.zeros(nf)
+        ia, ib = self.index[:-1], self.index[1:]
+        for side in (ia, ib):
+            ok = side >= 0
+            np.add.at(dxx, side[ok], kxx[ok])
+            np.add.at(dyy, side[ok], kyy[ok])
+            np.add.at(dxy, side[ok], kxy[ok])
+        if self.ground > 0:
+            below = x[self.free_nodes, 1] < self.floor
+            dyy += np.where(below, self.m_free * self.ground, 0.0)
+        band = np.zeros((4, 2 * nf))
+        band[3, 0::2] = dxx
+        band[3, 1::2] = dyy
+        band[2, 1::2] = dxy
+        both = (ia >= 0) & (ib >= 0)
+        j = ia[both]
+        band[1, 2 * j + 2] = -kxx[both]
+        band[0, 2 * j + 3] = -kxy[both]
+        band[2, 2 * j + 2] = -kxy[both]
+        band[1, 2 * j + 3] = -kyy[both]
+        return band
+
+    def node_stiffness(self, x):
+        """An upper bound of each free node's stiffness (Gershgorin, every element taut at its full EA)."""
+        length, _, _, _, tension, _, folded = self.elements(x)
+        k = np.where(self.is_pull, 0.0, self.ea / self.rest) + np.where(folded, 0.0, tension / np.maximum(length, 1e-300))
+        total = np.zeros(self.mass.size)
+        total[:-1] += 2.0 * k
+        total[1:] += 2.0 * k
+        s = total[self.free_nodes]
+        if self.ground > 0:
+            s = s + self.m_free * self.ground
+        return s
+
+    def roundoff_acceleration(self, x):
+        """The acceleration one unit in the last place of the coordinates leaves on each free node: the floor
+        below which no set of floating-point positions can go."""
+        ulp = np.spacing(np.maximum(np.abs(x[self.free_nodes]).max(axis=1), 1.0))
+        return 2.0 * ulp * self.node_stiffness(x) / self.m_free
+
+
+def _band_solve(band, rhs):
+    return scipy.linalg.solveh_banded(band, rhs, lower=False, check_finite=False)
+
+
+# --- the minimisation -------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Outcome:
+    x: np.ndarray
+    converged: bool
+    iterations: int
+    acceleration: float
+
+
+def _newton(chain: _Chain, x, tol_acc, max_iterations=400, max_step=None, tol_force=None):
+    """Damped Newton (Levenberg–Marquardt) on the convex potential: steps (K + μ·S) d = F, accepted on the
+    ratio of the actual to the predicted decrease of the energy (Nielsen's update of μ); near the solution,
+    where the energy's change is lost to rounding, a step is accepted if it lowers the largest acceleration.
+    Converged: every free node's acceleration at most ``tol_acc`` (or its force at most ``tol_force``), or no
+    further progress with every node within a few units of rounding of the coordinates."""
+    x = x.copy()
+    free = chain.free_nodes
+    if free.size == 0:
+        return _Outcome(x, True, 0, 0.0)
+    if max_step is None:
+        max_step = max(float(np.sum(chain.rest)), 1.0)
+    reference = np.repeat(chain.m_free * max(chain.gravity, 1.0), 2)  # S = diag(K) + m·g/(1 m)
+    mu, nu = 1e-3, 2.0
+    stalled = 0
+    force = chain.free_forces(x)
+    acc = np.hypot(force[:, 0], force[:, 1]) / chain.m_free
+    for iteration in range(max_iterations + 1):
+        worst = float(acc.max())
+        if worst <= tol_acc or (tol_force is not None and float((acc * chain.m_free).max()) <= tol_force):
+            return _Outcome(x, True, iteration, worst)
+        if stalled >= 4:
+            at_rounding = float(np.max(acc / chain.roundoff_acceleration(x))) < 4.0
+            return _Outcome(x, at_rounding, iteration, worst)
+        if iteration == max_iterations:
+            break
+        f = force.ravel()
+        band = chain.stiffness_band(x)
+        scale = band[3] + reference
+        accepted = False
+        for _attempt in range(40):
+            trial_band = band.copy()
+            trial_band[3] += mu * scale
+            try:
+                step = _band_solve(trial_band, f)
+            except np.linalg.LinAlgError:
+                mu, nu = mu * nu, nu * 2
+                continue
+            fd = float(f @ step)
+            dkd = fd - mu * float(step @ (scale * step))  # dᵀKd, from (K + μS)d = F
+            largest = float(np.max(np.hypot(step[0::2], step[1::2])))
+            factor = min(1.0, max_step / largest) if largest > 0 else 1.0
+            d = (factor * step).reshape(-1, 2)
+            predicted = factor * fd - 0.5 * factor**2 * dkd
+            trial = x.copy()
+            trial[free] += d
+            if not np.all(np.isfinite(trial)):
+                mu, nu = mu * nu, nu * 2
+                continue
+            change, magnitude = chain.energy_change(x, d)
+            if predicted > 1e-12 * max(magnitude, 1e-300):  # the energy decides
+                rho = -change / predicted
+                if rho > 1e-4:
+                    mu = max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 1e-12)
+                    nu = 2.0
+                    stalled = 0
+                    accepted = True
+                    break
+            else:  # the energy's change is lost to rounding: the accelerations decide
+                trial_force = chain.free_forces(trial)
+                trial_acc = np.hypot(trial_force[:, 0], trial_force[:, 1]) / chain.m_free
+                if float(trial_acc.max()) < worst:
+                    stalled = 0 if float(trial_acc.max()) < 0.5 * worst else stalled + 1
+                    mu = max(mu / 3.0, 1e-12)
+                    accepted = True
+                    break
+                stalled += 1
+                if stalled >= 4:
+                    break
+            mu, nu = mu * nu, nu * 2
+            if mu > 1e20:
+                break
+        if not accepted:
+            if stalled >= 4:
+                continue
+            return _Outcome(x, False, iteration, worst)
+        x = trial
+        force = chain.free_forces(x)
+        acc = np.hypot(force[:, 0], force[:, 1]) / chain.m_free
+    return _Outcome(x, False, max_iterations, float(acc.max()))
+
+
+def _relax(chain: _Chain, x, steps=20000, target=1e-4):
+    """Dynamic relaxation with kinetic damping: x' = x + v, v' = v + F/M with fictitious masses M bounding
+    each node's stiffness (stable for a unit step), the velocities zeroed at each peak of kinetic energy."""
+    x = x.copy()
+    free = chain.free_nodes
+    v = np.zeros((free.size, 2))
+    kinetic_before = 0.0
+    masses = None
+    for k in range(steps):
+        if k % 50 == 0:
+            masses = chain.node_stiffness(x)[:, None]
+        force = chain.free_forces(x)
+        if k % 200 == 0 and float(np.max(np.hypot(force[:, 0], force[:, 1]) / chain.m_free)) < target:
+            break
+        v += force / masses
+        kinetic = float(np.sum(masses * v * v))
+        if kinetic < kinetic_before:  # passed a peak: restart from rest (the step back is left to Newton)
+            v[:] = 0.0
+            kinetic = 0.0
+        kinetic_before = kinetic
+        x[free] += v
+    return x
+
+
+# --- first guess, span by span -------------------------------------------------------------------------------
 
 
 def catenary_parameter(span: float, rise: float, length: float) -> float:
@@ -52,103 +382,329 @@ def catenary_parameter(span: float, rise: float, length: float) -> float:
     return scipy.optimize.brentq(gap, lo, hi, xtol=1e-14 * span, maxiter=400)
 
 
-def shoot_span(start, masses, rest_lengths, stiffness, gravity, horizontal, vertical0):
+def shoot_span(start, masses, rest_lengths, stiffness, gravity, horizontal, vertical0, toe=None):
     """Node positions of a discrete elastic chain leaving ``start`` with end tension (H, V0) in its first
-    segment (eq. 43 node by node: V grows by each interior node's weight)."""
+    segment (eq. 43 node by node: V grows by each interior node's weight; each segment stretched by its law)."""
     n_seg = rest_lengths.size
+    toe = np.zeros(n_seg) if toe is None else toe
     vertical = vertical0 + gravity * np.concatenate(([0.0], np.cumsum(masses)))[:n_seg]
     magnitude = np.hypot(horizontal, vertical)
-    length = rest_lengths * (1.0 + magnitude / stiffness)
-    steps = np.column_stack((horizontal * length / magnitude, vertical * length / magnitude))
+    length = rest_lengths * (1.0 + loading_strain(magnitude, stiffness, toe))
+    safe = np.where(magnitude > 0, magnitude, 1.0)
+    steps = np.column_stack((horizontal * length / safe, np.where(magnitude > 0, vertical / safe, 0.0) * length))
     return start + np.vstack((np.zeros(2), np.cumsum(steps, axis=0))), magnitude
 
 
-def solve_span(start, end, masses, rest_lengths, stiffness, gravity):
-    """Exact discrete elastic chain between two anchors; returns interior positions (m, 2)."""
+def _bracket_root(fun, guess, width, increasing=True, grow=2.0, tries=200):
+    """A bracket [a, b] of a sign change of a monotone function, searched outwards from ``guess``."""
+    a, b = guess - width, guess + width
+    fa, fb = fun(a), fun(b)
+    for _ in range(tries):
+        if fa <= 0 <= fb or fb <= 0 <= fa:
+            return a, b
+        width *= grow
+        if (fa > 0) == increasing:
+            a, fa = a - width, fun(a - width)
+        else:
+            b, fb = b + width, fun(b + width)
+    raise StaticsError("no bracket")
+
+
+def _nested_shooting(masses, rest_lengths, stiffness, toe, gravity, span, rise, weight):
+    """(H, V0) of the discrete chain by two nested monotone searches: for each V0 the end's x grows with H
+    (brentq on log H), and with H so chosen the end's y grows with V0 (brentq on V0). Slow, but it needs no
+    guess: for deep, narrow and vertical spans where the direct root finder is lost."""
+    origin = np.zeros(2)
+    scale = max(weight, 1e-12)
+
+    def end(h, v0):
+        points, _ = shoot_span(origin, masses, rest_lengths, stiffness, gravity, h, v0, toe)
+        return points[-1]
+
+    def horizontal_for(v0):
+        if span <= 0:
+            return 0.0
+        f = lambda log_h: end(math.exp(log_h), v0)[0] - span  # noqa: E731
+        a, b = _bracket_root(f, math.log(scale), 2.0)
+        return math.exp(scipy.optimize.brentq(f, a, b, xtol=1e-14, rtol=1e-15, maxiter=500))
+
+    g = lambda v0: end(horizontal_for(v0), v0)[1] - rise  # noqa: E731
+    a, b = _bracket_root(g, -0.5 * weight, scale)
+    v0 = scipy.optimize.brentq(g, a, b, xtol=1e-15 * scale, rtol=1e-15, maxiter=500)
+    return horizontal_for(v0), v0
+
+
+def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None):
+    """Exact discrete elastic chain between two anchors, each element on its loading curve (``toe``: ε_t of
+    the memory law, 0 linear); returns interior positions (m, 2)."""
     start, end = np.asarray(start, float), np.asarray(end, float)
+    toe = np.zeros(rest_lengths.size) if toe is None else np.asarray(toe, float)
     sign = 1.0 if end[0] >= start[0] else -1.0  # solve with the span running towards +x
     span, rise = abs(end[0] - start[0]), end[1] - start[1]
     total = rest_lengths.sum()
     chord = math.hypot(span, rise)
     weight = gravity * masses.sum()
-    if gravity == 0.0 or weight == 0.0 or span < 1e-9 * total:
-        # no weight or a vertical span: a straight line, stretched if needed
+    if gravity == 0.0 or weight == 0.0:
+        # no weight: a straight line, stretched if needed
         fractions = np.concatenate(([0.0], np.cumsum(rest_lengths))) / total
         return (start + np.outer(fractions, end - start))[1:-1]
-    per_length = weight / total
-    if chord < total * (1.0 - 1e-9):
-        a = catenary_parameter(span, rise, total)
-        x_low = span / 2.0 - a * math.asinh(rise / (2.0 * a * math.sinh(span / (2.0 * a))))
-        h_guess = per_length * a
-        v_guess = h_guess * math.sinh(-x_low / a)
-    else:  # taut: the chord stretches the line
-        strain = max(chord / total - 1.0, 1e-6)
-        h_guess = float(stiffness.min()) * strain * span / chord
-        v_guess = h_guess * rise / span - weight / 2.0
-    scale = max(h_guess, weight, 1e-12)
     local_start = np.array([0.0, 0.0])
     local_end = np.array([span, rise])
+    if span < 1e-12 * total:
+        span = 0.0
+    x = None
+    if span > 0:
+        per_length = weight / total
+        if chord < total * (1.0 - 1e-9):
+            a = catenary_parameter(span, rise, total)
+            x_low = span / 2.0 - a * math.asinh(rise / (2.0 * a * math.sinh(span / (2.0 * a))))
+            h_guess = per_length * a
+            v_guess = h_guess * math.sinh(-x_low / a)
+        else:  # taut: the chord stretches the line
+            strain = max(chord / total - 1.0, 1e-6)
+            h_guess = float(stiffness.min()) * strain * span / chord
+            v_guess = h_guess * rise / span - weight / 2.0
+        scale = max(h_guess, weight, 1e-12)
 
-    def residual(z):
-        points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, z[0] * scale, z[1] * scale)
-        return (points[-1] - local_end) / chord
+        def residual(z):
+            points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, z[0] * scale,
+                                   z[1] * scale, toe)
+            return (points[-1] - local_end) / chord
 
-    # the continuous catenary is a good guess for fine meshes; coarse deep spans may need a nearby one
-    for factor in (1.0, 0.7, 1.4, 0.5, 2.0, 0.3, 3.0):
-        guess = [factor * h_guess / scale, v_guess / scale]
-        root = scipy.optimize.root(residual, guess, method="hybr", tol=1e-14)
-        if np.max(np.abs(root.fun)) < 1e-10:
-            break
-    else:
-        # no all-taut solution: part of the span hangs slack (a short V span folds onto one anchor)
-        return _hang_with_slack(start, end, masses, rest_lengths, gravity)
-    points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, root.x[0] * scale, root.x[1] * scale)
+        for factor in (1.0, 0.7, 1.4, 0.5, 2.0):
+            guess = [factor * h_guess / scale, v_guess / scale]
+            with np.errstate(all="ignore"):
+                root = scipy.optimize.root(residual, guess, method="hybr", tol=1e-14)
+            if root.x[0] > 0 and np.all(np.isfinite(root.fun)) and np.max(np.abs(root.fun)) < 1e-11:
+                x = (root.x[0] * scale, root.x[1] * scale)
+                break
+    if x is None:
+        try:
+            x = _nested_shooting(masses, rest_lengths, stiffness, toe, gravity, span, rise, weight)
+        except (StaticsError, ValueError, RuntimeError, OverflowError):
+            return _straight(start, end, rest_lengths)  # left to Newton's method and its fallbacks
+    points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, x[0], x[1], toe)
     interior = points[1:-1].copy()
     interior[:, 0] = start[0] + sign * interior[:, 0]
     interior[:, 1] += start[1]
     return interior
 
 
-def _hang_with_slack(start, end, masses, rest_lengths, gravity):
-    """Inextensible equilibrium of a span that may have slack segments: the lowest potential energy with
-    every segment at most its rest length (Newton's method then adds the elastic stretch)."""
+def _straight(start, end, rest_lengths):
     fractions = np.concatenate(([0.0], np.cumsum(rest_lengths))) / rest_lengths.sum()
-    guess = (start + np.outer(fractions, end - start))[1:-1]
+    return (start + np.outer(fractions, end - start))[1:-1]
 
-    def chain(z):
-        return np.vstack((start, z.reshape(-1, 2), end))
 
-    def reach(z):
-        d = np.diff(chain(z), axis=0)
-        return rest_lengths**2 - np.sum(d * d, axis=1)
+def _on_the_ground(start, end, masses, rest_lengths, stiffness, toe, gravity, ground, hanging):
+    """A span that hangs below y = 0: if its line reaches the ground from both anchors and still spans the
+    distance between them along the ground, it hangs straight down from each (no horizontal tension: friction is
+    zero at rest) and lies slack on the ground in between, evenly spread; else the nodes of the hanging
+    solution below the ground are put on it and Newton's method finds where the line touches down."""
+    sink = -gravity / ground
+    interior = hanging.copy()
+    along = np.concatenate(([0.0], np.cumsum(rest_lengths)))
+    total = along[-1]
+    drop_a, drop_b = max(start[1], 0.0), max(end[1], 0.0)
+    width = abs(end[0] - start[0])
+    if total * 0.999 > drop_a + drop_b + width:
+        m = rest_lengths.size - 1  # interior nodes
+        s = along[1:-1]
+        from_b = total - s
+        x = np.full(m, np.nan)
+        y = np.full(m, np.nan)
+        down_a = s < drop_a
+        down_b = (from_b < drop_b) & ~down_a
+        # each hanging segment stretched by the weight of the hanging nodes below it
+        hang_a = np.flatnonzero(down_a)  # nodes 1..k: segments 0..k-1 above them
+        if hang_a.size:
+            carried = gravity * np.cumsum(masses[hang_a][::-1])[::-1]
+            seg = rest_lengths[: hang_a.size] * (1.0 + loading_strain(carried, stiffness[: hang_a.size],
+                                                                       toe[: hang_a.size]))
+            x[hang_a], y[hang_a] = start[0], start[1] - np.cumsum(seg)
+        hang_b = np.flatnonzero(down_b)[::-1]  # from the node next to B downwards
+        if hang_b.size:
+            carried = gravity * np.cumsum(masses[hang_b][::-1])[::-1]
+            k = rest_lengths.size
+            segs = np.arange(k - 1, k - 1 - hang_b.size, -1)
+            seg = rest_lengths[segs] * (1.0 + loading_strain(carried, stiffness[segs], toe[segs]))
+            x[hang_b], y[hang_b] = end[0], end[1] - np.cumsum(seg)
+        lying = ~(down_a | down_b) | (y < 0.0)
+        if np.any(lying):
+            first, last = np.flatnonzero(lying)[[0, -1]]
+            t = (s[lying] - s[first]) / max(s[last] - s[first], 1e-300)
+            x[lying] = start[0] + t * (end[0] - start[0])
+            y[lying] = sink
+        return np.column_stack((x, y))
+    below = interior[:, 1] < 0.0
+    interior[below, 1] = sink
+    return interior
 
-    solution = scipy.optimize.minimize(
-        lambda z: gravity * float(masses @ z[1::2]), guess.ravel(), method="SLSQP",
-        constraints=[{"type": "ineq", "fun": reach}], options={"maxiter": 500, "ftol": 1e-12},
+
+def _first_guess(chain: _Chain, x, rest, ea, toe, gravity):
+    anchors = np.flatnonzero(~chain.free)
+    for a, b in zip(anchors[:-1], anchors[1:]):
+        if b - a < 2:
+            continue
+        span = slice(a, b)
+        masses = chain.mass[a + 1 : b]
+        pulls = np.flatnonzero(chain.is_pull[span])
+        if pulls.size:  # towards the container mouth: laid along the line to it (Newton finds the sag)
+            target = x[b]
+            start = x[a]
+            chord = target - start
+            distance = float(np.hypot(*chord))
+            hold = float(chain.pull[a + pulls[0]])
+            lengths = rest[a : b - 1] * (1.0 + loading_strain(hold + gravity * masses.sum(), ea[a : b - 1], toe[a : b - 1]))
+            if hold > 0 and distance > 0:
+                direction = chord / distance
+            else:
+                direction = np.array([0.0, -1.0])
+            x[a + 1 : b] = start + np.outer(np.cumsum(lengths), direction)
+            continue
+        x[a + 1 : b] = solve_span(x[a], x[b], masses, rest[span], ea[span], gravity, toe[span])
+        if chain.ground > 0 and np.any(x[a + 1 : b, 1] < 0.0):
+            x[a + 1 : b] = _on_the_ground(x[a], x[b], masses, rest[span], ea[span], toe[span], gravity, chain.ground,
+                                          x[a + 1 : b])
+    return x
+
+
+def _continuation(chain: _Chain, hanging, tol_acc, levels=12):
+    """The ground raised in steps from below the freely hanging line to y = 0, solved at each level from the
+    last: the contact grows a little at a time."""
+    low = float(hanging[chain.free_nodes, 1].min()) if chain.free_nodes.size else 0.0
+    if low >= 0.0 or chain.ground <= 0:
+        return None
+    x = hanging.copy()
+    iterations = 0
+    heights = list(np.linspace(low - 0.01, 0.0, levels + 1)[1:])
+    last = low - 0.01
+    try:
+        while heights:
+            level = heights[0]
+            chain.floor = level
+            outcome = _newton(chain, x, max(tol_acc, 1e-6) if level < 0 else tol_acc, max_iterations=200)
+            iterations += outcome.iterations
+            if outcome.converged:
+                x, last = outcome.x, level
+                heights.pop(0)
+            elif level - last > 1e-4:  # a smaller step
+                heights.insert(0, 0.5 * (last + level))
+            else:
+                return None
+    finally:
+        chain.floor = 0.0
+    return _Outcome(x, True, iterations, float(chain.accelerations(x).max()))
+
+
+# --- the draped state -------------------------------------------------------------------------------------------
+
+
+def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0, *,
+                       law_id=None, law_params=None, hold_back=None, strap=None, element_names=None,
+                       tol_acceleration=1e-9):
+    """Static equilibrium of a chain whose ``anchored`` nodes are given, under the kernel's forces at t = 0.
+
+    ``law_id``, ``law_params``: each element's tension law (rtns.physics.tension; default linear).
+    ``hold_back``: per element, NaN, or the constant force with which the element holds its first node back
+    towards its second (the payout through the container mouth; the second node is anchored).
+    ``strap``: (tail position, rest length, stiffness): node 0 is free, hanging from the anchored tail on a
+    tension-only strap. ``ground``: ω_g² of the ground's penalty support below y = 0 (0: no ground).
+    ``tol_N``: also stop once no free node is left with a force above it. ``element_names``: for messages."""
+    position = np.asarray(position, float).copy()
+    masses = np.asarray(masses, float)
+    rest_lengths = np.asarray(rest_lengths, float)
+    stiffness = np.asarray(stiffness, float)
+    anchored = np.asarray(anchored, bool)
+    n = position.shape[0]
+    toe = toe_strains(law_id, law_params, n - 1)
+    pull = np.full(n - 1, np.nan) if hold_back is None else np.asarray(hold_back, float)
+    if strap is not None:  # the tail is one more anchor, the strap one more (linear) element: k·l_s as EA
+        tail, strap_length, strap_stiffness = strap
+        position = np.vstack((np.asarray(tail, float), position))
+        masses = np.concatenate(([0.0], masses))
+        rest_lengths = np.concatenate(([strap_length], rest_lengths))
+        stiffness = np.concatenate(([strap_stiffness * strap_length], stiffness))
+        toe = np.concatenate(([0.0], toe))
+        pull = np.concatenate(([np.nan], pull))
+        anchored = np.concatenate(([True], anchored))
+    offset = 0 if strap is None else 1
+    anchors = np.flatnonzero(anchored)
+    if anchors.size < 2 or anchors[0] != 0 or anchors[-1] != position.shape[0] - 1:
+        raise StaticsError("the draped state needs both end nodes of the chain anchored")
+    if np.any(~anchored & (masses <= 0)):
+        bad = int(np.flatnonzero(~anchored & (masses <= 0))[0]) - offset
+        raise StaticsError(f"node {bad} is free but has no mass: it has no equilibrium")
+    chain = _Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, ground)
+    tol = float(tol_acceleration)
+    guess = _first_guess(chain, position.copy(), rest_lengths, stiffness, toe, gravity)
+    iterations = 0
+    outcome = _newton(chain, guess, tol, tol_force=tol_N)
+    iterations += outcome.iterations
+    method = "newton"
+    if not outcome.converged:
+        relaxed = _relax(chain, outcome.x)
+        outcome = _newton(chain, relaxed, tol, tol_force=tol_N)
+        iterations += outcome.iterations
+        method = "dynamic relaxation"
+    if not outcome.converged and chain.ground > 0:
+        hanging = _first_guess(_Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, 0.0),
+                               position.copy(), rest_lengths, stiffness, toe, gravity)
+        stepped = _continuation(chain, hanging, tol)
+        if stepped is not None:
+            outcome = stepped
+            iterations += stepped.iterations
+            method = "continuation"
+    if not outcome.converged:
+        raise StaticsError(_failure(chain, outcome, offset, element_names))
+    solved = outcome.x
+    force = chain.free_forces(solved)
+    _, _, _, _, tension, _, _ = chain.elements(solved)
+    return StaticSolution(
+        position=solved[offset:].copy(),
+        tension=tension[offset:].copy(),
+        residual_N=float(np.max(np.hypot(force[:, 0], force[:, 1]), initial=0.0)),
+        newton_iterations=iterations,
+        max_acceleration=float(chain.accelerations(solved).max(initial=0.0)),
+        method=method,
     )
-    if not solution.success:
-        raise StaticsError(
-            f"the span from {np.round(start, 4).tolist()} to {np.round(end, 4).tolist()} ({rest_lengths.size} "
-            f"segments, {rest_lengths.sum():.3g} m of line) has no draped state the solver could find: "
-            f"{solution.message}. A deep span on few segments is the usual cause: use a finer mesh "
-            "(mesh.segment_length_m)."
-        )
-    return solution.x.reshape(-1, 2)
 
 
-def element_forces(position, rest_lengths, stiffness):
-    """Tension, unit vector and length of each element of a chain (element k joins nodes k, k+1)."""
+def _failure(chain: _Chain, outcome: _Outcome, offset: int, element_names) -> str:
+    acc = chain.accelerations(outcome.x)
+    worst = int(chain.free_nodes[np.argmax(acc)])
+    anchors = np.flatnonzero(~chain.free)
+    a = int(anchors[anchors < worst].max())
+    b = int(anchors[anchors > worst].min())
+    where = f"between nodes {max(a - offset, 0)} and {b - offset}"
+    if element_names is not None:
+        names = ", ".join(dict.fromkeys(np.asarray(element_names)[max(a - offset, 0) : b - offset]))
+        where += f" ({names})"
+    return (
+        f"no equilibrium found {where} by Newton's method, dynamic relaxation or continuation: a force of "
+        f"{float(acc.max()) * chain.mass[worst]:.3g} N is left on node {worst - offset} "
+        f"({float(acc.max()):.3g} m/s²) after {outcome.iterations} iterations; a span on very few segments "
+        "is the usual cause: use a finer mesh (mesh.segment_length_m)"
+    )
+
+
+# --- kept for callers of the linear-law helpers -----------------------------------------------------------------
+
+
+def element_forces(position, rest_lengths, stiffness, toe=None):
+    """Tension, unit vector and length of each element of a chain (element k joins nodes k, k+1), on the
+    loading curve (``toe`` ε_t of the memory law; default linear)."""
     d = np.diff(position, axis=0)
     length = np.hypot(d[:, 0], d[:, 1])
     unit = np.divide(d, length[:, None], out=np.zeros_like(d), where=length[:, None] > 0)
-    tension = np.where(length > rest_lengths, stiffness * (length - rest_lengths) / rest_lengths, 0.0)
+    toe = np.zeros(rest_lengths.size) if toe is None else toe
+    tension, _ = loading_tension((length - rest_lengths) / rest_lengths, stiffness, toe)
     return tension, unit, length
 
 
-def force_residual(position, masses, rest_lengths, stiffness, gravity, ground=0.0):
+def force_residual(position, masses, rest_lengths, stiffness, gravity, ground=0.0, toe=None):
     """Net static force on every node: tensions plus weight (eq. 43 with q̇ = q̈ = 0), plus the ground's
     penalty support m·ω_g²·(−y) below y = 0 when ``ground`` = ω_g² > 0."""
-    tension, unit, _ = element_forces(position, rest_lengths, stiffness)
+    tension, unit, _ = element_forces(position, rest_lengths, stiffness, toe)
     force = np.zeros_like(position)
     force[:, 1] -= masses * gravity
     if ground > 0:
@@ -157,100 +713,3 @@ def force_residual(position, masses, rest_lengths, stiffness, gravity, ground=0.
     force[:-1] += pull
     force[1:] -= pull
     return force
-
-
-def newton(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N, ground=0.0, max_iterations=50):
-    """Newton's method on the free nodes' force residual, with a backtracking line search."""
-    free = np.flatnonzero(~anchored)
-    index = -np.ones(position.shape[0], dtype=int)
-    index[free] = np.arange(free.size)
-    x = position.copy()
-
-    def residual_norm(p):
-        return np.max(np.abs(force_residual(p, masses, rest_lengths, stiffness, gravity, ground)[free]), initial=0.0)
-
-    for iteration in range(max_iterations + 1):
-        force = force_residual(x, masses, rest_lengths, stiffness, gravity, ground)
-        norm = np.max(np.abs(force[free]), initial=0.0)
-        if norm <= tol_N or free.size == 0:
-            return x, norm, iteration
-        jac = _stiffness_matrix(x, rest_lengths, stiffness, index, free.size)
-        if ground > 0:
-            contact = np.zeros(2 * free.size)
-            contact[1::2] = masses[free] * ground * (x[free, 1] < 0)
-            jac = (jac + scipy.sparse.diags(contact)).tocsc()
-        step = scipy.sparse.linalg.spsolve(jac, force[free].ravel()).reshape(-1, 2)
-        if not np.all(np.isfinite(step)):
-            break
-        alpha = 1.0
-        while alpha > 1e-4:
-            trial = x.copy()
-            trial[free] += alpha * step
-            if residual_norm(trial) < norm:
-                break
-            alpha *= 0.5
-        x = trial
-    residual = force_residual(x, masses, rest_lengths, stiffness, gravity, ground)[free]
-    worst = free[np.argmax(np.abs(residual).max(axis=1))]
-    raise StaticsError(
-        f"Newton's method did not converge in {max_iterations} iterations: residual {norm:.3g} N "
-        f"(tolerance {tol_N:.3g} N), worst at node {worst}"
-    )
-
-
-def _stiffness_matrix(position, rest_lengths, stiffness, index, n_free):
-    """K = −∂F/∂x over the free nodes; taut element: (T/l)(I − uuᵀ) + (EA/l0)uuᵀ, slack: 0."""
-    tension, unit, length = element_forces(position, rest_lengths, stiffness)
-    taut = length > rest_lengths
-    rows, cols, vals = [], [], []
-    for e in np.flatnonzero(taut):
-        u = unit[e]
-        k = (tension[e] / length[e]) * (np.eye(2) - np.outer(u, u)) + (stiffness[e] / rest_lengths[e]) * np.outer(u, u)
-        for a, b, sign in ((e, e, 1.0), (e + 1, e + 1, 1.0), (e, e + 1, -1.0), (e + 1, e, -1.0)):
-            ia, ib = index[a], index[b]
-            if ia < 0 or ib < 0:
-                continue
-            for r in range(2):
-                for c in range(2):
-                    rows.append(2 * ia + r)
-                    cols.append(2 * ib + c)
-                    vals.append(sign * k[r, c])
-    n = 2 * n_free
-    matrix = scipy.sparse.csc_matrix((vals, (rows, cols)), shape=(n, n))
-    # a node between two slack elements has no stiffness at all: keep it where it is
-    diag = np.asarray(abs(matrix).sum(axis=1)).ravel()
-    floor = scipy.sparse.diags(np.where(diag == 0.0, 1.0, 0.0))
-    return (matrix + floor).tocsc()
-
-
-def _solve_spans(position, masses, rest_lengths, stiffness, gravity, anchored):
-    anchors = np.flatnonzero(anchored)
-    for a, b in zip(anchors[:-1], anchors[1:]):
-        if b - a >= 2:
-            position[a + 1 : b] = solve_span(
-                position[a], position[b], masses[a + 1 : b], rest_lengths[a:b], stiffness[a:b], gravity
-            )
-
-
-def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0):
-    """Static equilibrium of a chain whose ``anchored`` nodes are given: shooting per span, then Newton.
-
-    With ``ground`` = ω_g² > 0, line that would hang below y = 0 lies on the ground instead: those nodes are
-    put on it, where static friction holds them, the spans above are solved again, and Newton's method
-    balances the rest with the ground's penalty support included."""
-    position = np.asarray(position, float).copy()
-    anchors = np.flatnonzero(anchored)
-    if anchors.size < 2 or anchors[0] != 0 or anchors[-1] != position.shape[0] - 1:
-        raise StaticsError("the draped state needs both end nodes of the chain anchored")
-    _solve_spans(position, masses, rest_lengths, stiffness, gravity, anchored)
-    held = anchored.copy()
-    if ground > 0:
-        lying = ~anchored & (position[:, 1] < 0.0)
-        position[lying, 1] = 0.0
-        held |= lying
-        _solve_spans(position, masses, rest_lengths, stiffness, gravity, held)
-    if tol_N is None:
-        tol_N = 1e-9 * max(gravity * masses.sum(), 1.0)
-    solved, residual, iterations = newton(position, masses, rest_lengths, stiffness, gravity, held, tol_N, ground)
-    tension, _, _ = element_forces(solved, rest_lengths, stiffness)
-    return StaticSolution(solved, tension, float(residual), iterations)
