@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import scipy.integrate
+import scipy.linalg
 import pytest
 import xarray as xr
 
@@ -23,7 +24,7 @@ from rtns.core import kinds
 from rtns.core.equations import P_AERO, P_DAMPING, P_ELASTIC, N_POWER, element_forces
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
-from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, stored_energy, tension
+from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, maxwell_branch, stored_energy, tension
 from rtns.simulate import make_model
 
 G = 9.80665
@@ -310,36 +311,46 @@ def test_paper_hysteresis_law_branches():
 # --- 3. material damping ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("zeta", "f_sys"), [(0.0, 10.0), (0.1, 10.0), (0.3, 10.0), (0.1, 20.0)])
-def test_material_damping_ratio_from_the_step_response_overshoot(zeta, f_sys):
-    # damping_ratio ζ is stated at the reference frequency (10 Hz here); stiffness-proportional damping
-    # (T_d = β·EA·dε/dt, β = 2ζ/ω_ref) gives ζ·f/f_ref at another frequency: 0.2 at 20 Hz.
-    cfg, ea = rocket_on_one_element({"kind": "linear"}, zeta=zeta, f_ref=10.0, f_sys=f_sys)
-    result = rtns.simulate(cfg)
-    ds = result.dataset
-    strain = ds.rocket_x.values - ds.rocket_x.values[0]  # L = 1 m
-    overshoot = strain.max() / 0.01 - 1.0
-    expected_zeta = zeta * f_sys / 10.0
-    if expected_zeta == 0:
-        assert overshoot == pytest.approx(1.0, abs=1e-4)  # 2ε_s, sampled at ωΔt ≤ 0.013 rad
-    else:
-        measured = -math.log(overshoot) / math.sqrt(math.pi**2 + math.log(overshoot) ** 2)
-        # measured 1.000014 ζ at 0.1; tolerance 1e-3 covers the peak's sampling, (ωΔt)²/2 ≈ 1e-4 of the amplitude
-        assert measured == pytest.approx(expected_zeta, rel=1e-3)
-    e = energy_of(result)
-    assert e["damping_dissipated_J"] >= 0.0
-    # energy closes to RK4's error (measured ~1e-11 J); relative to the step's work F·x_s, not to the final
-    # thrust work, which is ~0 when the undamped run ends after whole periods, back at the start
-    assert abs(e["residual_J"]) < 1e-6 * (0.01 * ea) * 0.01
-    if zeta == 0.3:
-        # after 0.5 s (e^{-ζωt} = 8e-5) the step load has lost ½F²/k of its work F·x_s to damping
-        k = ea / 1.0
-        assert e["damping_dissipated_J"] == pytest.approx(0.5 * (0.01 * ea) ** 2 / k, rel=1e-3)
-    # the sampled tension is EA·ε + β·EA·ε̇ while taut (the element's rate is the rocket's x-velocity here)
-    beta = 2 * zeta / (2 * math.pi * 10.0)
-    taut = strain > 1e-4
-    np.testing.assert_allclose(ds.tension.values[taut, 0],
-                               ea * strain[taut] + beta * ea * ds.rocket_vx.values[taut], rtol=1e-9, atol=1e-6)
+@pytest.mark.parametrize("zeta", [0.01, 0.1, 0.3])
+def test_maxwell_branch_loss_peaks_at_the_reference_frequency_with_the_damping_ratio(zeta):
+    # complex modulus of the standard linear solid, E*/EA = 1 + k·iωτ/(1 + iωτ): tan δ = 2ζ at 75 Hz, its peak
+    k, tau = maxwell_branch(zeta, 75.0)
+    omega = 2 * math.pi * 75.0 * np.array([0.5, 0.9, 1.0, 1.1, 2.0])
+    modulus = 1 + k * 1j * omega * tau / (1 + 1j * omega * tau)
+    tan_delta = modulus.imag / modulus.real
+    assert tan_delta[2] == pytest.approx(2 * zeta, rel=1e-12)
+    assert np.all(tan_delta[[0, 1, 3, 4]] < tan_delta[2])
+
+
+def _sls_step_response(cfg, ea, times):
+    """Exact step response of the one-element oscillator with a Maxwell branch: states (x, v, T_b),
+    m ẍ = F − (EA/L)·x − T_b, dT_b/dt = k_b·ẋ − T_b/τ, from rest (the linear law, always taut here)."""
+    system = rtns.build_system(cfg)
+    m = cfg.rocket.mass_kg + system.node_mass[0]
+    kb, tau = float(system.branch_stiffness[0]), float(system.branch_time[0])
+    stiffness = ea / cfg.sections[0].length_m
+    a = np.array([[0, 1, 0], [-stiffness / m, 0, -1 / m], [0, kb, -1 / tau]])
+    forcing = np.array([0, cfg.thrust.thrust_N / m, 0])
+    particular = np.linalg.solve(a, -forcing)  # the static state
+    return np.array([(scipy.linalg.expm(a * t) @ (-particular) + particular)[0] for t in times])
+
+
+def test_viscoelastic_branch_step_response_converges_at_first_order_to_the_exact_solution():
+    # the branch is advanced by backward Euler after each RK4 step (rtns.core.damping): first order in dt
+    cfg, ea = rocket_on_one_element({"kind": "linear"}, zeta=0.1, f_ref=10.0, f_sys=10.0, t_end=0.3)
+    errors = []
+    for dt in (1e-4, 5e-5):
+        run = rtns.simulate(cfg.model_copy(update={"numerics": cfg.numerics.model_copy(update={"dt_s": dt})}))
+        ds = run.dataset
+        x = ds.rocket_x.values - ds.rocket_x.values[0]
+        exact = _sls_step_response(cfg, ea, ds.time.values)
+        errors.append(np.max(np.abs(x - exact)) / np.max(np.abs(exact)))
+        e = energy_of(run)
+        assert e["damping_dissipated_J"] > 0.0
+        assert abs(e["residual_J"]) < 2e-3 * (0.01 * ea) * 0.01  # first order: ~dt/τ of the branch's work
+    # an undamped oscillator would overshoot to 2ε_s; the branch damps it, and the error halves with dt
+    assert errors[1] < 3e-3
+    assert 1.7 < errors[0] / errors[1] < 2.3
 
 
 @pytest.fixture(scope="module")
@@ -354,35 +365,29 @@ def two_node_model():
     return make_model(cfg, system), system
 
 
-def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0):
+def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0, branch=0.0):
     n = len(pos)
     node_force = np.zeros((n, 2))
     t = np.zeros(n - 1)
     s = np.zeros(n - 1)
     power = np.zeros(N_POWER)
     element_forces(model, np.asarray(pos, float), np.asarray(vel, float), np.asarray(kind, dtype=np.int64),
-                   np.full(n - 1, peak), node_force, t, s, power)
+                   np.full(n - 1, peak), np.full(n - 1, branch), node_force, t, s, power)
     return node_force, t, power
 
 
-def test_damping_in_the_element_loop_adds_beta_EA_rate_and_never_pushes(two_node_model):
+def test_element_loop_adds_the_branch_force_while_taut_and_never_pushes(two_node_model):
     model, _ = two_node_model
-    beta = 2 * 0.1 / (2 * math.pi * 75.0)
-    model = model._replace(damping_time=np.array([beta]))
     rng = np.random.default_rng(7)
     for _ in range(300):
         eps = rng.uniform(-0.02, 0.02)
         vx = rng.uniform(-100.0, 100.0)
-        force, t, power = run_element_forces(model, [[0, 0], [1 + eps, 0]], [[0, 0], [vx, 0]])
-        if eps > 0:
-            expected = max(0.0, EA * eps + beta * EA * vx)  # l0 = 1: dε/dt = vx
-        else:
-            expected = 0.0  # slack: no damping either
+        branch = rng.uniform(-3000.0, 3000.0)
+        force, t, power = run_element_forces(model, [[0, 0], [1 + eps, 0]], [[0, 0], [vx, 0]], branch=branch)
+        expected = max(0.0, EA * eps + branch) if eps > 0 else 0.0  # slack: the branch carries nothing
         assert t[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
-        assert t[0] >= 0.0
         assert force[1, 0] == pytest.approx(-expected, rel=1e-12, abs=1e-9)  # pulls the free node back
-        # the damping force's power on the element is never positive (it dissipates), the elastic one is EAε·ε̇
-        assert power[P_DAMPING] <= 1e-12
+        # the elastic power is EAε·ε̇; the branch's share of the tension is booked as damping work
         assert power[P_ELASTIC] == pytest.approx(EA * max(eps, 0.0) * vx, rel=1e-12, abs=1e-9)
         assert power[P_DAMPING] == pytest.approx(-(expected - EA * max(eps, 0.0)) * vx, rel=1e-9, abs=1e-9)
 

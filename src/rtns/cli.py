@@ -70,7 +70,7 @@ def _overrides(args) -> list[str]:
         if args.t_end is None:  # coming to rest takes longer than the flight
             items.append("numerics.t_end_s=30.0")
     if args.paper_numerics:
-        items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6", "numerics.material_damping=explicit"]
+        items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6"]
     if args.integrator:
         items.append(f"numerics.integrator={args.integrator}")
     if args.dt is not None:

@@ -49,7 +49,9 @@ def _entry_speed_fraction(system: System) -> np.ndarray:
     node enters at the line's speed. A supporting bar lies at rest in the pile until its belt snatches it
     (the snatch, time M/√(EA·λ), is resolved by mesh.bar_grading_levels): its node enters with the momentum
     of its belt share alone, (m − M_bar)·v, so no momentum appears from nothing."""
-    return 1.0 - system.node_bar_mass / system.node_mass
+    bar_share = np.divide(system.node_bar_mass, system.node_mass, out=np.zeros(system.n_nodes),
+                          where=system.node_mass > 0)
+    return 1.0 - bar_share
 
 
 def make_model(config: SystemConfig, system: System) -> Model:
@@ -66,7 +68,8 @@ def make_model(config: SystemConfig, system: System) -> Model:
         axial_stiffness=system.axial_stiffness,
         law_id=system.law_id,
         law_params=system.law_params,
-        damping_time=system.damping_time,
+        branch_stiffness=system.branch_stiffness,
+        branch_time=system.branch_time,
         linear_density=system.linear_density,
         entry_speed_fraction=_entry_speed_fraction(system),
         drag_normal_width=system.drag_normal_width,
@@ -95,7 +98,7 @@ def make_model(config: SystemConfig, system: System) -> Model:
         rail=(rail.length_m, *r.centroid, r.pitch) if rail else (0.0, 0.0, 0.0, 0.0),
         bridle=_bridle(config, system),
         mouth=(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N) if stow else (0.0, 0.0, 0.0),
-        implicit_damping=config.numerics.material_damping == "implicit" and bool(np.any(system.damping_time > 0)),
+        viscoelastic=bool(np.any(system.branch_stiffness > 0)),
     )
 
 
@@ -114,8 +117,7 @@ def initial_state(system: System) -> np.ndarray:
 
 def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoice:
     num = config.numerics
-    rate = highest_rate(system, bridle_stiffness=model.bridle[1], ground_omega2=model.ground[1],
-                        implicit_damping=model.implicit_damping)
+    rate = highest_rate(system, bridle_stiffness=model.bridle[1], ground_omega2=model.ground[1])
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -143,6 +145,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     y = initial_state(system)
     kind = system.node_kind.copy()
     peak = np.zeros(system.n_nodes - 1)
+    branch = np.zeros(system.n_nodes - 1)
     on_rail = np.array([1 if config.launch_rail else 0], dtype=np.int64)
     release_time = np.full(system.n_nodes, np.nan)
     energy = np.zeros(integrators.N_ENERGY)
@@ -164,7 +167,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
-            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, on_rail, release_time, energy,
+            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, on_rail, release_time, energy,
             tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
         )
 
@@ -192,7 +195,8 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         raise SimulationError(_blow_up_message(code, int(status[3]), t_stop, system, step))
     if code == integrators.RUNNING:  # reached t_end: keep the final state too
         final = _Buffers(1, y.size, system.n_nodes - 1)
-        integrators.record_sample(model, t_stop, y, kind, peak, on_rail, 0, final.t, final.y, final.tension)
+        integrators.record_sample(model, t_stop, y, kind, peak, branch, on_rail, 0, final.t, final.y,
+                                  final.tension)
         samples.append(final.take(1))
     t_out, y_out, tension_out = (np.concatenate(parts) for parts in zip(*samples))
     if t_out.size > 1 and t_out[-1] <= t_out[-2]:  # the landing step may coincide with a sample
@@ -207,7 +211,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         stopped={integrators.LANDED: "landed", integrators.AT_REST: "at rest"}.get(code, "t_end"),
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
-        energy=energy_account(system, y0, y, peak, energy, model.bridle[:2]),
+        energy=energy_account(system, y0, y, peak, branch, energy, model.bridle[:2]),
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)
 

@@ -152,8 +152,10 @@ class Section(Strict):
     units: int = Field(1, ge=1)
     supporting_bar_mass_kg: NonNegative | None = None
     segment_length_m: Positive | None = Field(None, description="overrides mesh.segment_length_m here")
-    damping_ratio: NonNegative = Field(0.0, description="material damping ratio ζ at the reference frequency")
-    damping_reference_frequency_hz: Positive = 75.0
+    damping_ratio: NonNegative = Field(
+        0.0, le=0.5, description="material damping ratio ζ, the peak of the viscoelastic branch's loss"
+    )
+    damping_reference_frequency_hz: Positive = Field(75.0, description="where that peak lies")
     drag_width_m: NonNegative = Field(0.0, description="characteristic width w for line drag")
     normal_drag_coefficient: NonNegative = Field(0.0, description="C_n on w per unit length")
     tangential_drag_coefficient: NonNegative = Field(0.0, description="C_t on w per unit length")
@@ -284,11 +286,6 @@ class Release(Strict):
 
 class Numerics(Strict):
     integrator: Literal["rk4", "symplectic_euler"] = "rk4"
-    material_damping: Literal["implicit", "explicit"] = Field(
-        "implicit",
-        description="implicit: the elements' material damping is applied after each step by backward Euler "
-        "along the chain (rtns.core.damping), so it never limits the step; explicit: inside the integrator",
-    )
     dt_s: Positive | None = Field(None, description="fixed step; None: the stable-step rule (rtns.core.stepping)")
     safety_factor: float = Field(0.5, gt=0, le=1, description="fraction of the integrator's stability limit")
     t_end_s: Positive = 10.0

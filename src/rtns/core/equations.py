@@ -51,7 +51,8 @@ Model = namedtuple(
         "axial_stiffness",  # (n-1,) N: EA
         "law_id",  # (n-1,) int
         "law_params",  # (n-1, k)
-        "damping_time",  # (n-1,) s: β of T_d = β·EA·dε/dt
+        "branch_stiffness",  # (n-1,) N/m: k·EA/l0 of the viscoelastic branch (rtns.physics.tension)
+        "branch_time",  # (n-1,) s: its relaxation time τ
         "linear_density",  # (n-1,) kg/m, for the payout's λ·v²
         "entry_speed_fraction",  # (n,): a stowed node enters moving at this fraction of the line's speed
         "drag_normal_width",  # (n-1,) m: C_n·w
@@ -71,7 +72,7 @@ Model = namedtuple(
         "rail",  # (length, x0, y0, θ0); length 0: none
         "bridle",  # (length, stiffness, damping coefficient); length 0: rigid tow
         "mouth",  # (x, y, holding force)
-        "implicit_damping",  # bool: material damping left to rtns.core.damping, except next to the tow point
+        "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
     ],
 )
 
@@ -84,9 +85,9 @@ def tail_point(q, qd, l0):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def element_forces(model, pos, vel, kind, peak, node_force, element_tension, element_strain, power):
-    """Tension, damping, payout and line drag of every element added to its nodes, then each node's weight,
-    bar drag and ground contact (eqs. 40, 42)."""
+def element_forces(model, pos, vel, kind, peak, branch, node_force, element_tension, element_strain, power):
+    """Tension (the law plus its viscoelastic branch force ``branch``), payout and line drag of every element
+    added to its nodes, then each node's weight, bar drag and ground contact (eqs. 40, 42)."""
     n = pos.shape[0]
     half_rho = 0.5 * model.air_density
     speed, href, alpha = model.wind
@@ -119,8 +120,8 @@ def element_forces(model, pos, vel, kind, peak, node_force, element_tension, ele
             ea = model.axial_stiffness[e]
             t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
             t = t_el
-            if strain > 0.0 and not (model.implicit_damping and kind[e] != ATTACHED):
-                t = max(0.0, t_el + model.damping_time[e] * ea * ldot / l0)
+            if strain > 0.0:
+                t = max(0.0, t_el + branch[e])
             power[P_ELASTIC] += t_el * ldot
             power[P_DAMPING] -= (t - t_el) * ldot
         element_tension[e] = t
@@ -243,7 +244,7 @@ def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def derivatives(model, t, y, kind, peak, on_rail, dy, pos, vel, node_force, tension_out, strain_out, power):
+def derivatives(model, t, y, kind, peak, branch, on_rail, dy, pos, vel, node_force, tension_out, strain_out, power):
     """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions, powers)."""
     ndof = y.size // 2
     n = pos.shape[0]
@@ -260,7 +261,7 @@ def derivatives(model, t, y, kind, peak, on_rail, dy, pos, vel, node_force, tens
         tx, ty, tvx, tvy = tail_point(q, qd, model.tail_distance)
         if kind[0] == ATTACHED:
             pos[0, 0], pos[0, 1], vel[0, 0], vel[0, 1] = tx, ty, tvx, tvy
-    element_forces(model, pos, vel, kind, peak, node_force, tension_out, strain_out, power)
+    element_forces(model, pos, vel, kind, peak, branch, node_force, tension_out, strain_out, power)
     for k in range(ndof):
         dy[k] = qd[k]
         dy[ndof + k] = 0.0

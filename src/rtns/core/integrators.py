@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rtns.core.damping import damp_velocities
+from rtns.core.damping import relax_branches
 from rtns.core.equations import N_POWER, ROCKET_DOF, derivatives, tail_point
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 from rtns.physics.tension import energy_at_peak, loading_strain
@@ -178,11 +178,11 @@ def _track_step(model, t, y, element_tension, tow_elements, retaining, track):
 
 
 @njit(cache=True)
-def record_sample(model, t, y, kind, peak, on_rail, index, out_t, out_y, out_tension):
+def record_sample(model, t, y, kind, peak, branch, on_rail, index, out_t, out_y, out_tension):
     """Write the state y(t) and its element tensions into row ``index`` of the output arrays."""
     n = model.node_mass.size
     tension = np.empty(n - 1)
-    derivatives(model, t, y, kind, peak, on_rail, np.empty_like(y), np.empty((n, 2)), np.empty((n, 2)),
+    derivatives(model, t, y, kind, peak, branch, on_rail, np.empty_like(y), np.empty((n, 2)), np.empty((n, 2)),
                 np.empty((n, 2)), tension, np.empty(n - 1), np.empty(N_POWER))
     out_t[index] = t
     out_y[index, :] = y
@@ -213,14 +213,14 @@ def _on_rail_check(model, t, y, on_rail, track):
 
 @njit(cache=True)
 def advance(
-    model, y, t0, dt, n_steps, step0, integrator, kind, peak, on_rail, release_time, energy,
+    model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, on_rail, release_time, energy,
     tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status,
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
     Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the release of held bars
     (Section 3.3.2), payout of stowed nodes, the rail, running extremes, landing and rest; then one step,
-    followed by the implicit material damping (rtns.core.damping) when the model asks for it.
+    followed by the update of the viscoelastic branches (rtns.core.damping), implicit in the velocities.
     Samples every step index (counted from step0) divisible by sample_every into out_*; status receives
     [code, steps taken, samples written, index of the offending node/element].
     """
@@ -246,7 +246,7 @@ def advance(
     status[0] = RUNNING
     for k in range(n_steps):
         t = t0 + k * dt
-        derivatives(model, t, y, kind, peak, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
+        derivatives(model, t, y, kind, peak, branch, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
         bad = _first_non_finite_node(y)
         if bad != -2:
             status[0], status[1], status[2], status[3] = NON_FINITE, k, n_out, bad
@@ -265,7 +265,7 @@ def advance(
             _on_rail_check(model, t, y, on_rail, track)
             changed = changed or on_rail[0] == 0
         if changed:
-            derivatives(model, t, y, kind, peak, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
+            derivatives(model, t, y, kind, peak, branch, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
         landed = _track_step(model, t, y, tension, tow_elements, retaining, track)
         stop = (landed and stop_mode == STOP_AT_LANDING) or (
             stop_mode == STOP_AT_REST and not np.isnan(track[LAND_T]) and _at_rest(y, kind, settings[REST_SPEED])
@@ -283,15 +283,15 @@ def advance(
         if integrator == RK4:
             for j in range(y.size):
                 stage[j] = y[j] + 0.5 * dt * k1[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, peak, on_rail, k2, pos, vel, node_force, tension, strain,
+            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, on_rail, k2, pos, vel, node_force, tension, strain,
                         power[1])
             for j in range(y.size):
                 stage[j] = y[j] + 0.5 * dt * k2[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, peak, on_rail, k3, pos, vel, node_force, tension, strain,
+            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, on_rail, k3, pos, vel, node_force, tension, strain,
                         power[2])
             for j in range(y.size):
                 stage[j] = y[j] + dt * k3[j]
-            derivatives(model, t + dt, stage, kind, peak, on_rail, k4, pos, vel, node_force, tension, strain,
+            derivatives(model, t + dt, stage, kind, peak, branch, on_rail, k4, pos, vel, node_force, tension, strain,
                         power[3])
             for j in range(y.size):
                 y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
@@ -303,8 +303,8 @@ def advance(
                 y[j] += dt * y[ndof + j]
             for j in range(N_POWER):
                 energy[j] += dt * power[0, j]
-        if model.implicit_damping:
-            damp_velocities(model, y, kind, dt, energy, diag, upper, lower, rhs)
+        if model.viscoelastic:
+            relax_branches(model, y, kind, dt, branch, energy, diag, upper, lower, rhs)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0

@@ -7,10 +7,8 @@ The chain's highest angular frequency is bounded by Gershgorin's theorem on M⁻
 (tension-only elements are at most this stiff along the line, their transverse stiffness T/l is far
 smaller, and ω_g is the ground contact's frequency). The attached tow point moves with the rocket, so its
 mass there is M_d plus the rocket's effective mass at the tail across the axis, 1 / (1/m0 + l0²/J0).
-Stiffness-proportional material damping (β_e) is bounded the same way, 2ζ_i·ω_i ≤ 2·Σ_e β_e·k_e / m_i; an
-overdamped mode's fast root is ω_i·(ζ_i + √(ζ_i² − 1)); damping integrated implicitly (rtns.core.damping)
-limits nothing. With r_max the largest of these rates, an explicit integrator is
-stable for r·dt below its limit (classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78;
+The material damping's viscoelastic branches are integrated implicitly (rtns.core.damping) and limit
+nothing. With r_max the largest of these rates, an explicit integrator is stable for r·dt below its limit (classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78;
 symplectic Euler: 2); the step is
 
     dt = safety_factor · limit / r_max        (safety_factor 0.5 by default)
@@ -29,21 +27,13 @@ from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0}
 
 
-def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
-                 implicit_damping: bool = False) -> float:
-    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s). With ``implicit_damping``
-    only the damping left to the explicit step counts: the element at an attached tow point."""
+def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0) -> float:
+    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s)."""
     k = system.axial_stiffness / system.rest_length
     node_stiffness = np.zeros(system.n_nodes)
     node_stiffness[:-1] += k
     node_stiffness[1:] += k
     node_stiffness[0] += bridle_stiffness
-    explicit = system.damping_time * k  # β_e·k_e
-    if implicit_damping:
-        explicit = np.where(system.node_kind[:-1] == ATTACHED, explicit, 0.0)
-    node_damping = np.zeros(system.n_nodes)  # Σ_e β_e·k_e, the damping matrix's Gershgorin row
-    node_damping[:-1] += explicit
-    node_damping[1:] += explicit
     mass = system.node_mass.astype(float).copy()
     rocket = system.rocket
     if rocket is not None and system.node_kind[0] == ATTACHED:
@@ -51,10 +41,7 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     moving = np.isin(system.node_kind, (FREE, HELD, ATTACHED, STOWED)) & (mass > 0)
     if not np.any(moving):
         return 0.0
-    omega = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2)
-    zeta = node_damping[moving] / (mass[moving] * omega)
-    rate = np.where(zeta > 1.0, omega * (zeta + np.sqrt(np.maximum(zeta**2 - 1.0, 0.0))), omega)
-    return float(rate.max())
+    return float(np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2).max())
 
 
 def stable_step(integrator: str, safety_factor: float, rate_max: float) -> float:

@@ -21,9 +21,17 @@ Laws:
   point; the rational form costs a division instead of a pow(), a third of a full step's time.) Each new
   peak dissipates the area between the two curves.
 
-Material damping, T_d = β·EA·dε/dt (stiffness-proportional, so a material property independent of the
-mesh: β = 2ζ/ω_ref gives the damping ratio ζ at the reference frequency), is added by the element loop while
-the element is taut; the total never pushes.
+Material damping is a viscoelastic (Maxwell) branch in parallel with the law, a spring k·EA in series with
+a dashpot of relaxation time τ — with the elastic law, the standard linear solid. Its force T_b obeys
+
+    dT_b/dt = k·EA·dε/dt − T_b/τ,
+
+added to the law's tension while the element is taut (the total never pushes); rtns.core.damping integrates
+it. Its loss factor tan δ(ω) = k·ωτ / (1 + (1 + k)·ω²τ²) peaks at ω = 1/(τ√(1 + k)) with tan δ = k/(2√(1 + k));
+:func:`maxwell_branch` places that peak, as a damping ratio ζ = tan δ/2, at the reference frequency. Unlike
+a Kelvin–Voigt dashpot (T_d = β·EA·dε/dt), whose stress answers a velocity jump with an unbounded spike
+and whose damping grows without limit with frequency, the branch stiffens by at most k·EA at high frequency:
+a bar's snatch stays a finite, mesh-independent pulse (docs/modelling-log.md, 2026-12-15).
 """
 
 from __future__ import annotations
@@ -52,6 +60,14 @@ def law_arrays(law) -> tuple[int, np.ndarray]:
         params[1] = (9.0 * ratio - 1.0) / (1.0 - 3.0 * ratio)  # a of f(r) = (1 + a) r² / (1 + a r)
         return MEMORY, params
     raise ValueError(f"unknown tension law {law.kind!r}")
+
+
+def maxwell_branch(damping_ratio: float, reference_frequency_hz: float) -> tuple[float, float]:
+    """(k, τ) of the Maxwell branch whose loss peak is ζ = ``damping_ratio`` at ``reference_frequency_hz``:
+    k/(4√(1 + k)) = ζ, i.e. k = (q² + √(q⁴ + 4q²))/2 with q = 4ζ, and τ = 1/(ω_ref·√(1 + k))."""
+    q = 4.0 * damping_ratio
+    k = 0.5 * (q * q + np.sqrt(q**4 + 4.0 * q * q))
+    return float(k), float(1.0 / (2.0 * np.pi * reference_frequency_hz * np.sqrt(1.0 + k)))
 
 
 @njit(cache=True, inline="always")

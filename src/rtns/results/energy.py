@@ -53,10 +53,16 @@ def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
     return {"kinetic_J": kinetic, "potential_J": potential, "elastic_J": elastic + elastic_bridle}
 
 
-def energy_account(system, y_start, y_end, peak, integrated, bridle=(0.0, 0.0)):
+def _branch_energy(system, branch) -> float:
+    loaded = system.branch_stiffness > 0
+    return float(np.sum(branch[loaded] ** 2 / (2.0 * system.branch_stiffness[loaded])))
+
+
+def energy_account(system, y_start, y_end, peak, branch, integrated, bridle=(0.0, 0.0)):
     """Energy account between two states from the kernel's `energy` array (rtns.core.integrators): the
     integrated power terms, then the energy given to paid-out nodes (kinetic + potential) and to their
-    elements (elastic) as they entered."""
+    elements (elastic) as they entered. The viscoelastic branches (rtns.core.damping) start relaxed; what
+    they hold at the end, Σ T_b²/2k_b, is stored, not dissipated."""
     injected, injected_elastic = float(integrated[INJECTED]), float(integrated[INJECTED_ELASTIC])
     start = mechanical_energy(system, y_start, np.zeros_like(peak), bridle)
     end = mechanical_energy(system, y_end, peak, bridle)
@@ -67,7 +73,7 @@ def energy_account(system, y_start, y_end, peak, integrated, bridle=(0.0, 0.0)):
         "potential_change_J": delta["potential_J"],
         "elastic_change_J": delta["elastic_J"],
         "hysteresis_dissipated_J": float(integrated[P_ELASTIC]) + injected_elastic - delta["elastic_J"],
-        "damping_dissipated_J": 0.0 - float(integrated[P_DAMPING]),
+        "damping_dissipated_J": 0.0 - float(integrated[P_DAMPING]) - _branch_energy(system, branch),
         "aerodynamic_dissipated_J": 0.0 - float(integrated[P_AERO]),
         "ground_dissipated_J": 0.0 - float(integrated[P_GROUND]),
         "payout_dissipated_J": 0.0 - float(integrated[P_PAYOUT]) - injected - injected_elastic,

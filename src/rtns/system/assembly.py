@@ -57,7 +57,8 @@ class System:
     node_is_bar: np.ndarray
     rest_length: np.ndarray
     axial_stiffness: np.ndarray
-    damping_time: np.ndarray  # β of the material damping T_d = β·EA·dε/dt (s)
+    branch_stiffness: np.ndarray  # k_b of the viscoelastic (Maxwell) branch, N/m; 0: none
+    branch_time: np.ndarray  # its relaxation time τ (s)
     linear_density: np.ndarray
     drag_normal_width: np.ndarray  # C_n·w (m)
     drag_tangential_width: np.ndarray  # C_t·w (m)
@@ -101,7 +102,7 @@ def build_system(config: SystemConfig) -> System:
     else:
         residual = iterations = None
     fields = {k: parts[k] for k in (
-        "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "damping_time",
+        "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "branch_stiffness", "branch_time",
         "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "node_bar_mass", "law_id",
         "law_params", "tow_elements", "retaining_elements",
     )}
@@ -229,18 +230,22 @@ def _law_rows(laws) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ids, dtype=np.int64), np.vstack(rows)
 
 
-def _element_properties(sections, elem_sec: np.ndarray) -> dict:
+def _element_properties(sections, elem_sec: np.ndarray, rest_length: np.ndarray) -> dict:
     """Per-element arrays from each element's section."""
     def per_element(values):
         return np.asarray(values, float)[elem_sec]
 
     law_id, law_params = _law_rows([sections[k].tension_law for k in elem_sec])
+    ratio, relaxation = zip(*(
+        tension.maxwell_branch(s.damping_ratio, s.damping_reference_frequency_hz) for s in sections
+    ))
+    axial_stiffness = per_element([s.axial_stiffness_N for s in sections])
     return dict(
-        axial_stiffness=per_element([s.axial_stiffness_N for s in sections]),
+        axial_stiffness=axial_stiffness,
         law_id=law_id,
         law_params=law_params,
-        # β = 2ζ/ω_ref: damping ratio ζ at the reference frequency (stiffness-proportional damping)
-        damping_time=per_element([s.damping_ratio / (np.pi * s.damping_reference_frequency_hz) for s in sections]),
+        branch_stiffness=per_element(ratio) * axial_stiffness / rest_length,
+        branch_time=per_element(relaxation),
         linear_density=per_element([s.linear_density_kg_per_m for s in sections]),
         drag_normal_width=per_element([s.normal_drag_coefficient * s.drag_width_m for s in sections]),
         drag_tangential_width=per_element([s.tangential_drag_coefficient * s.drag_width_m for s in sections]),
@@ -326,7 +331,7 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
         position[stowed] = (config.stowage.mouth_x_m, config.stowage.mouth_y_m)
         kind[stowed] = kinds.STOWED
         anchored[stowed] = True
-    props = _element_properties(sections, np.array(elem_sec))
+    props = _element_properties(sections, np.array(elem_sec), rest_a)
     _check_spans(position, anchored, rest_a, np.array(props["element_section"]))
     elem_section_a = np.array(props["element_section"])
     names = [s.name for s in sections]
@@ -447,7 +452,8 @@ def _chain_parts(config: SystemConfig) -> dict:
         axial_stiffness=np.array([s.ea_N for s in chain.segments]),
         law_id=law_id,
         law_params=law_params,
-        damping_time=zeros,
+        branch_stiffness=zeros,
+        branch_time=zeros,
         linear_density=zeros,
         drag_normal_width=zeros,
         drag_tangential_width=zeros,

@@ -39,6 +39,7 @@ reported as ``statics_residual_N``.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -240,7 +241,8 @@ class _Chain:
         """The acceleration one unit in the last place of the coordinates leaves on each free node: the floor
         below which no set of floating-point positions can go."""
         ulp = np.spacing(np.maximum(np.abs(x[self.free_nodes]).max(axis=1), 1.0))
-        return 2.0 * ulp * self.node_stiffness(x) / self.m_free
+        # half a unit on every coordinate of the node and its neighbours, through the stiffness bound
+        return 0.5 * ulp * self.node_stiffness(x) / self.m_free
 
 
 def _band_solve(band, rhs):
@@ -261,9 +263,12 @@ class _Outcome:
 def _newton(chain: _Chain, x, tol_acc, max_iterations=400, max_step=None, tol_force=None):
     """Damped Newton (Levenberg–Marquardt) on the convex potential: steps (K + μ·S) d = F, accepted on the
     ratio of the actual to the predicted decrease of the energy (Nielsen's update of μ); near the solution,
-    where the energy's change is lost to rounding, a step is accepted if it lowers the largest acceleration.
-    Converged: every free node's acceleration at most ``tol_acc`` (or its force at most ``tol_force``), or no
-    further progress with every node within a few units of rounding of the coordinates."""
+    where the energy's change is lost to rounding, a step is accepted if it lowers the largest acceleration
+    (each node's measured against its target).
+
+    Converged: every free node's acceleration at most ``tol_acc`` (or its force at most ``tol_force``), or at
+    most what the rounding of the coordinates leaves on it (:meth:`_Chain.roundoff_acceleration`) where that
+    is larger; or, once no step improves, within twice that."""
     x = x.copy()
     free = chain.free_nodes
     if free.size == 0:
@@ -271,23 +276,29 @@ def _newton(chain: _Chain, x, tol_acc, max_iterations=400, max_step=None, tol_fo
     if max_step is None:
         max_step = max(float(np.sum(chain.rest)), 1.0)
     reference = np.repeat(chain.m_free * max(chain.gravity, 1.0), 2)  # S = diag(K) + m·g/(1 m)
+    floor_force = 0.0 if tol_force is None else float(tol_force)
+
+    def excess(p):
+        """(largest acceleration, largest acceleration over its node's target)."""
+        f = chain.free_forces(p)
+        acc = np.hypot(f[:, 0], f[:, 1]) / chain.m_free
+        target = np.maximum(np.maximum(tol_acc, floor_force / chain.m_free), chain.roundoff_acceleration(p))
+        return float(acc.max()), float(np.max(acc / target)), f
+
     mu, nu = 1e-3, 2.0
     stalled = 0
-    force = chain.free_forces(x)
-    acc = np.hypot(force[:, 0], force[:, 1]) / chain.m_free
+    worst, ratio, force = excess(x)
     for iteration in range(max_iterations + 1):
-        worst = float(acc.max())
-        if worst <= tol_acc or (tol_force is not None and float((acc * chain.m_free).max()) <= tol_force):
+        if ratio <= 1.0:
             return _Outcome(x, True, iteration, worst)
         if stalled >= 4:
-            at_rounding = float(np.max(acc / chain.roundoff_acceleration(x))) < 4.0
-            return _Outcome(x, at_rounding, iteration, worst)
+            return _Outcome(x, ratio <= 2.0, iteration, worst)
         if iteration == max_iterations:
             break
         f = force.ravel()
         band = chain.stiffness_band(x)
         scale = band[3] + reference
-        accepted = False
+        accepted = None
         for _attempt in range(40):
             trial_band = band.copy()
             trial_band[3] += mu * scale
@@ -314,15 +325,14 @@ def _newton(chain: _Chain, x, tol_acc, max_iterations=400, max_step=None, tol_fo
                     mu = max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 1e-12)
                     nu = 2.0
                     stalled = 0
-                    accepted = True
+                    accepted = excess(trial)
                     break
             else:  # the energy's change is lost to rounding: the accelerations decide
-                trial_force = chain.free_forces(trial)
-                trial_acc = np.hypot(trial_force[:, 0], trial_force[:, 1]) / chain.m_free
-                if float(trial_acc.max()) < worst:
-                    stalled = 0 if float(trial_acc.max()) < 0.5 * worst else stalled + 1
+                outcome = excess(trial)
+                if outcome[1] < ratio:
+                    stalled = 0 if outcome[1] < 0.5 * ratio else stalled + 1
                     mu = max(mu / 3.0, 1e-12)
-                    accepted = True
+                    accepted = outcome
                     break
                 stalled += 1
                 if stalled >= 4:
@@ -330,14 +340,13 @@ def _newton(chain: _Chain, x, tol_acc, max_iterations=400, max_step=None, tol_fo
             mu, nu = mu * nu, nu * 2
             if mu > 1e20:
                 break
-        if not accepted:
+        if accepted is None:
             if stalled >= 4:
                 continue
             return _Outcome(x, False, iteration, worst)
         x = trial
-        force = chain.free_forces(x)
-        acc = np.hypot(force[:, 0], force[:, 1]) / chain.m_free
-    return _Outcome(x, False, max_iterations, float(acc.max()))
+        worst, ratio, force = accepted
+    return _Outcome(x, False, max_iterations, worst)
 
 
 def _relax(chain: _Chain, x, steps=20000, target=1e-4):
@@ -478,16 +487,47 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None):
             if root.x[0] > 0 and np.all(np.isfinite(root.fun)) and np.max(np.abs(root.fun)) < 1e-11:
                 x = (root.x[0] * scale, root.x[1] * scale)
                 break
+    if x is None and span < rest_lengths.max():
+        # a narrow span may hang straight down from both anchors, its lowest segment slack between them
+        hangs = _vertical_hangs(start, end, masses, rest_lengths, stiffness, toe, gravity)
+        if hangs is not None:
+            return hangs
     if x is None:
         try:
             x = _nested_shooting(masses, rest_lengths, stiffness, toe, gravity, span, rise, weight)
-        except (StaticsError, ValueError, RuntimeError, OverflowError):
+        except (StaticsError, ValueError, RuntimeError, OverflowError, ZeroDivisionError):
             return _straight(start, end, rest_lengths)  # left to Newton's method and its fallbacks
+        points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, x[0], x[1], toe)
+        if not np.all(np.isfinite(points)) or np.hypot(*(points[-1] - local_end)) > 1e-9 * total:
+            return _straight(start, end, rest_lengths)
     points, _ = shoot_span(local_start, masses, rest_lengths, stiffness, gravity, x[0], x[1], toe)
     interior = points[1:-1].copy()
     interior[:, 0] = start[0] + sign * interior[:, 0]
     interior[:, 1] += start[1]
     return interior
+
+
+def _vertical_hangs(start, end, masses, rest_lengths, stiffness, toe, gravity):
+    """Both parts of a span hanging straight down from their anchors (no horizontal tension), joined by one
+    slack segment k between their lowest nodes: an equilibrium wherever that segment reaches, so the draped
+    state if one k fits (the span then has no all-taut solution: the shooting has none to find)."""
+    n = rest_lengths.size
+    m = n - 1
+    for k in range(n):
+        left = np.arange(k)  # interior nodes hanging from the start: segments 0..k-1 above them
+        right = np.arange(k, m)  # from the end: segment i+1 above interior node i
+        carried = gravity * np.cumsum(masses[left][::-1])[::-1]
+        seg = rest_lengths[left] * (1.0 + loading_strain(carried, stiffness[left], toe[left]))
+        y_left = start[1] - np.cumsum(seg)
+        carried = gravity * np.cumsum(masses[right])
+        seg = rest_lengths[right + 1] * (1.0 + loading_strain(carried, stiffness[right + 1], toe[right + 1]))
+        y_right = end[1] - np.cumsum(seg[::-1])[::-1]
+        low_left = np.array([start[0], y_left[-1]]) if k > 0 else start
+        low_right = np.array([end[0], y_right[0]]) if k < m else end
+        if np.hypot(*(low_right - low_left)) <= rest_lengths[k] * (1.0 - 1e-9):
+            return np.vstack((np.column_stack((np.full(k, start[0]), y_left)),
+                              np.column_stack((np.full(m - k, end[0]), y_right))))
+    return None
 
 
 def _straight(start, end, rest_lengths):
@@ -568,31 +608,52 @@ def _first_guess(chain: _Chain, x, rest, ea, toe, gravity):
     return x
 
 
-def _continuation(chain: _Chain, hanging, tol_acc, levels=12):
+def _smoothed(chain: _Chain, x, tol_acc, toes=(1e-3, 1e-4, 1e-5, 1e-6, 1e-7)):
+    """Continuation in the laws' kink at ε = 0: every elastic element given a toe of at least ε_t (a tension
+    rising as ε² from zero, so a smooth problem where slack elements come taut), solved for ε_t falling in
+    decades from the last solution, then with the true laws."""
+    iterations = 0
+    for toe in toes:
+        eased = copy.copy(chain)
+        eased.toe = np.where(chain.is_pull, chain.toe, np.maximum(chain.toe, toe))
+        outcome = _newton(eased, x, max(tol_acc, 1e-6), max_iterations=200)
+        iterations += outcome.iterations
+        if not outcome.converged:
+            return None
+        x = outcome.x
+    outcome = _newton(chain, x, tol_acc)
+    return _Outcome(outcome.x, outcome.converged, iterations + outcome.iterations, outcome.acceleration)
+
+
+def _continuation(chain: _Chain, hanging, tol_acc, levels=12, budget=1500):
     """The ground raised in steps from below the freely hanging line to y = 0, solved at each level from the
-    last: the contact grows a little at a time."""
+    last (a step that fails is halved, at most four times): the contact grows a little at a time."""
     low = float(hanging[chain.free_nodes, 1].min()) if chain.free_nodes.size else 0.0
     if low >= 0.0 or chain.ground <= 0:
         return None
     x = hanging.copy()
     iterations = 0
-    heights = list(np.linspace(low - 0.01, 0.0, levels + 1)[1:])
     last = low - 0.01
+    heights = list(np.linspace(last, 0.0, levels + 1)[1:])
+    halvings = 0
     try:
-        while heights:
+        while heights and iterations < budget:
             level = heights[0]
             chain.floor = level
             outcome = _newton(chain, x, max(tol_acc, 1e-6) if level < 0 else tol_acc, max_iterations=200)
             iterations += outcome.iterations
             if outcome.converged:
-                x, last = outcome.x, level
+                x, last, halvings = outcome.x, level, 0
                 heights.pop(0)
-            elif level - last > 1e-4:  # a smaller step
+            elif halvings < 4:
                 heights.insert(0, 0.5 * (last + level))
+                halvings += 1
             else:
                 return None
     finally:
         chain.floor = 0.0
+    if heights:
+        return None
     return _Outcome(x, True, iterations, float(chain.accelerations(x).max()))
 
 
@@ -638,22 +699,27 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
     tol = float(tol_acceleration)
     guess = _first_guess(chain, position.copy(), rest_lengths, stiffness, toe, gravity)
     iterations = 0
-    outcome = _newton(chain, guess, tol, tol_force=tol_N)
+    outcome = _newton(chain, guess, tol, max_iterations=200, tol_force=tol_N)
     iterations += outcome.iterations
     method = "newton"
-    if not outcome.converged:
+    if not outcome.converged and _into_the_mouth(chain, outcome.x) is None:
+        eased = _smoothed(chain, guess, tol)
+        if eased is not None:
+            iterations += eased.iterations
+            outcome, method = eased, "continuation (toe)"
+    if not outcome.converged and _into_the_mouth(chain, outcome.x) is None:
         relaxed = _relax(chain, outcome.x)
         outcome = _newton(chain, relaxed, tol, tol_force=tol_N)
         iterations += outcome.iterations
         method = "dynamic relaxation"
-    if not outcome.converged and chain.ground > 0:
+    if not outcome.converged and chain.ground > 0 and _into_the_mouth(chain, outcome.x) is None:
         hanging = _first_guess(_Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, 0.0),
                                position.copy(), rest_lengths, stiffness, toe, gravity)
         stepped = _continuation(chain, hanging, tol)
         if stepped is not None:
             outcome = stepped
             iterations += stepped.iterations
-            method = "continuation"
+            method = "continuation (ground)"
     if not outcome.converged:
         raise StaticsError(_failure(chain, outcome, offset, element_names))
     solved = outcome.x
@@ -669,16 +735,40 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
     )
 
 
+def _into_the_mouth(chain: _Chain, x):
+    """The payout element whose free node the hold-back has pulled into the mouth (no equilibrium), if any."""
+    for e in np.flatnonzero(chain.is_pull & chain.free[:-1]):
+        if float(np.hypot(*(x[e + 1] - x[e]))) < 1e-3 * chain.rest[e]:
+            return int(e)
+    return None
+
+
 def _failure(chain: _Chain, outcome: _Outcome, offset: int, element_names) -> str:
+    def names(first, last):
+        if element_names is None:
+            return ""
+        return " (" + ", ".join(dict.fromkeys(np.asarray(element_names)[max(first, 0) : last])) + ")"
+
+    e = _into_the_mouth(chain, outcome.x)
+    if e is not None:
+        node = e - offset
+        anchor = int(np.flatnonzero(~chain.free[: e + 1])[-1])
+        line = float(chain.rest[anchor:e].sum())
+        reach = float(np.hypot(*(outcome.x[e + 1] - outcome.x[anchor])))
+        start = "the rocket's tail" if anchor < offset else f"node {anchor - offset}"
+        return (
+            f"the hold-back ({chain.pull[e]:.3g} N) pulls node {node}{names(node - 1, node + 1)}, the last one "
+            f"paid out of the container, into its mouth: the free line from {start} to it is {line:.3f} m long "
+            f"(at rest), the mouth {reach:.3f} m away, and the line's own tension cannot hold the node off; "
+            "at the mouth the payout has no direction, so there is no equilibrium: move the mouth and the "
+            "rocket apart, shorten the strap or stow more of the line"
+        )
     acc = chain.accelerations(outcome.x)
     worst = int(chain.free_nodes[np.argmax(acc)])
     anchors = np.flatnonzero(~chain.free)
     a = int(anchors[anchors < worst].max())
     b = int(anchors[anchors > worst].min())
-    where = f"between nodes {max(a - offset, 0)} and {b - offset}"
-    if element_names is not None:
-        names = ", ".join(dict.fromkeys(np.asarray(element_names)[max(a - offset, 0) : b - offset]))
-        where += f" ({names})"
+    where = f"between nodes {max(a - offset, 0)} and {b - offset}{names(a - offset, b - offset)}"
     return (
         f"no equilibrium found {where} by Newton's method, dynamic relaxation or continuation: a force of "
         f"{float(acc.max()) * chain.mass[worst]:.3g} N is left on node {worst - offset} "
