@@ -21,7 +21,7 @@ import rtns
 from rtns.cli import main
 from rtns.config.schema import MemoryLaw, PaperHysteresisLaw
 from rtns.core import kinds
-from rtns.core.equations import P_AERO, P_DAMPING, P_ELASTIC, N_POWER, element_forces
+from rtns.core.equations import N_LATCHES, N_POWER, P_AERO, P_DAMPING, P_ELASTIC, element_forces
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
 from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, maxwell_branch, stored_energy, tension
@@ -372,7 +372,8 @@ def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0
     s = np.zeros(n - 1)
     power = np.zeros(N_POWER)
     element_forces(model, np.asarray(pos, float), np.asarray(vel, float), np.asarray(kind, dtype=np.int64),
-                   np.full(n - 1, peak), np.full(n - 1, branch), node_force, t, s, power)
+                   np.full(n - 1, peak), np.full(n - 1, branch), np.zeros(N_LATCHES, dtype=np.int64), node_force, t,
+                   s, power)
     return node_force, t, power
 
 
@@ -687,6 +688,100 @@ def test_payout_element_carries_no_load_besides_the_hold_back():
     assert np.abs(deficit).max() <= 1.2 * LAMBDA * SEG * V0
     assert abs(linear["hysteresis_dissipated_J"]) <= 1e-3 * linear["payout_dissipated_J"]
     assert abs(linear["residual_J"]) <= 1e-6 * linear["payout_dissipated_J"]
+
+
+BAR = 2.0
+
+
+def payout_with_bars_config(levels=0):
+    """payout_config's coasting rocket pulling out 1.5 m of rope and then a two-unit net (2 m units at the
+    same λ, 2 kg supporting bars at both ends and between the units), all stowed: three bars leave the pile,
+    the last at 0.225 s, with a 3 m anchor lying slack behind it to the fixing point."""
+    data = payout_config().model_dump(mode="json")
+    rope, anchor = data["sections"]
+    rope["length_m"] = 1.5
+    net = dict(rope, name="net", length_m=2.0, units=2, supporting_bar_mass_kg=BAR)
+    anchor["length_m"] = 3.0
+    data["sections"] = [rope, net, anchor]
+    data["stowage"]["sections"] = ["rope", "net"]
+    data["mesh"]["bar_grading_levels"] = levels
+    data["numerics"]["t_end_s"] = 0.29
+    return rtns.load_config(data)
+
+
+@pytest.mark.parametrize("levels", [0, 3])
+def test_a_stowed_bar_enters_at_rest_and_momentum_is_conserved(levels):
+    result = rtns.simulate(payout_with_bars_config(levels))
+    ds = result.dataset
+    bars = np.flatnonzero(ds.node_is_bar.values)
+    assert bars.size == 3 and np.all(np.isfinite(ds.release_time.values[bars]))  # every bar has left the pile
+    t = ds.time.values
+    m = ds.node_mass.values
+    p = 1000.0 * ds.rocket_vx.values + (m * ds.node_vx.values).sum(axis=1)
+    # as for plain rope (test_payout_momentum_and_energy_balance): only the holding force takes momentum
+    # out, while the line pays out; a bar that entered at the line's speed would add M·V = 40 N·s from
+    # nothing, each. Measured: within 3.6 N·s (levels 0) and 2.6 N·s (levels 3), against one node's 2.5 N·s
+    paying_out = np.minimum(t, np.nanmax(ds.release_time.values))
+    deficit = p[0] - HOLD * paying_out - p
+    assert np.abs(deficit).max() <= 2.0 * LAMBDA * SEG * V0
+    # each bar's node leaves the pile with its belt share's momentum only (0.4 % and 6 % of the line's speed
+    # here; the first sample, ≤ 0.1 ms later, has it a little faster), then its belt snatches it: on an
+    # undamped belt it swings about the line's speed, which it keeps on average
+    v_bar = ds.node_vx.values[:, bars]
+    for i, entered in enumerate(ds.release_time.values[bars]):
+        k = int(np.searchsorted(t, entered, side="right"))
+        assert v_bar[k, i] < 0.15 * V0
+    later = t > ds.release_time.values[bars[0]] + 0.03
+    assert v_bar[later, 0].mean() == pytest.approx(ds.rocket_vx.values[later].mean(), rel=0.05)
+
+
+def test_bar_grading_halves_the_segments_towards_each_bar_and_keeps_lengths_and_masses():
+    system = rtns.build_system(payout_with_bars_config(levels=3))
+    rest = system.rest_length
+    names = system.element_section
+    net = rest[names == "net"]
+    # a 2 m unit at 0.25 m: 0.125, 0.0625, 0.03125, 0.03125 at both ends around 6 whole segments
+    unit = [0.03125, 0.03125, 0.0625, 0.125] + [0.25] * 6 + [0.125, 0.0625, 0.03125, 0.03125]
+    np.testing.assert_allclose(net, unit * 2, rtol=1e-12)
+    # the rope before the first bar and the anchor after the last are graded towards them; lengths are kept
+    assert rest[names == "rope"][-1] == pytest.approx(0.03125, rel=1e-12)
+    assert rest[names == "rope"].sum() == pytest.approx(1.5, rel=1e-12)
+    np.testing.assert_allclose(rest[names == "anchor"], [0.0625, 0.0625, 0.125, 0.25] + [0.5] * 5, rtol=1e-12)
+    # lumping: Σ λ·L plus the bars plus the tow fitting, half a segment on each end node
+    total = sum(s.linear_density_kg_per_m * s.total_length_m for s in payout_with_bars_config().sections)
+    assert system.node_mass.sum() == pytest.approx(total + 3 * BAR + 0.0, rel=1e-12)
+    bars = system.bar_nodes
+    np.testing.assert_allclose(system.node_mass[bars], BAR + LAMBDA * np.array([0.03125, 0.03125, 0.046875]),
+                               rtol=1e-12)
+
+
+def test_branch_update_conserves_momentum_and_only_dissipates():
+    """relax_branches on a free chain moving at random: internal forces, so Σ m·v is unchanged; the kinetic
+    energy it removes is booked (and is ≥ 0 as backward Euler guarantees)."""
+    from rtns.core.damping import relax_branches
+
+    cfg = payout_config(zeta=0.1)
+    system = rtns.build_system(cfg)
+    model = make_model(cfg, system)
+    n = system.n_nodes
+    rng = np.random.default_rng(3)
+    kind = np.full(n, kinds.FREE, dtype=np.int64)
+    ndof = 3 + 2 * n
+    y = np.zeros(2 * ndof)
+    x = np.cumsum(system.rest_length * (1 + rng.uniform(-0.01, 0.03, n - 1)))
+    y[5:ndof:2] = x
+    y[6:ndof:2] = rng.uniform(-0.01, 0.01, n - 1)
+    y[ndof + 3:] = rng.normal(0.0, 5.0, 2 * n)
+    branch = rng.uniform(0.0, 500.0, n - 1)
+    energy = np.zeros(8)
+    m = system.node_mass
+    before = (m * y[ndof + 3::2]).sum(), (m * y[ndof + 4::2]).sum(), 0.5 * (m * (y[ndof + 3::2] ** 2 + y[ndof + 4::2] ** 2)).sum()
+    relax_branches(model, y, kind, 1e-4, branch, energy, np.empty((n, 2, 2)), np.empty((n - 1, 2, 2)),
+                   np.empty((n - 1, 2, 2)), np.empty((n, 2)))
+    after = (m * y[ndof + 3::2]).sum(), (m * y[ndof + 4::2]).sum(), 0.5 * (m * (y[ndof + 3::2] ** 2 + y[ndof + 4::2] ** 2)).sum()
+    assert after[0] == pytest.approx(before[0], abs=1e-9 * abs(before[2]) ** 0.5)
+    assert after[1] == pytest.approx(before[1], abs=1e-9 * abs(before[2]) ** 0.5)
+    assert energy[P_DAMPING] == pytest.approx(after[2] - before[2], rel=1e-12)
 
 
 # --- 7. launch rail -----------------------------------------------------------------------------------------

@@ -120,3 +120,39 @@ def test_dynamic_run_started_from_the_draped_state_stays_put():
     # on a 10 m line) would mean the statics and the dynamics disagree on the forces (sign, lumping, law)
     assert float(displacement.max()) < 1e-9
     assert float(ds.time[-1]) == pytest.approx(0.1)
+
+
+def test_draped_state_follows_the_memory_laws_toe_not_the_linear_law():
+    """The same chain with the memory law's first-loading curve (a quadratic toe T = EA·ε²/(2ε_t) up to
+    ε_t = 5 %, then EA·(ε − ε_t/2): the middle of this chain is on the toe, its ends beyond): the draped state is
+    the exact discrete chain of *that* law, solved here by the same walk as above with each segment stretched by
+    the law's inverse — so the kernel, which integrates this law, starts from rest."""
+    toe, n_segments = 0.05, 20
+    law = {"kind": "memory", "toe_strain": toe, "unloading_stress_ratio": 0.1}
+    nodes, segments = uniform_chain(straight(n_segments, SPAN), density=DENSITY, ea=EA, rest_length=L0 / n_segments,
+                                    law=law, fixed=(0, -1))
+    system = rtns.build_system(rtns.load_config(dict(
+        name="memory-catenary", model="full", environment=dict(gravity_mps2=G),
+        numerics=numerics(0.1), chain=dict(nodes=nodes, segments=segments, solve_statics=True))))
+    ds = L0 / n_segments
+    masses = system.node_mass
+    interior_weight = G * np.concatenate(([0.0], np.cumsum(masses[1:-1])))
+
+    def walk(unknowns):
+        h, v0 = unknowns
+        v = v0 - interior_weight
+        t = np.hypot(h, v)
+        strain = np.where(t < 0.5 * EA * toe, np.sqrt(2 * toe * t / EA), t / EA + 0.5 * toe)
+        length = ds * (1.0 + strain)
+        return np.column_stack((np.concatenate(([0.0], np.cumsum(length * h / t))),
+                                np.concatenate(([0.0], -np.cumsum(length * v / t))))), t
+
+    weight = interior_weight[-1]
+    root = scipy.optimize.fsolve(lambda u: walk(u)[0][-1] - [SPAN, 0.0], [weight, weight / 2], xtol=1e-13)
+    position, tension = walk(root)
+    on_toe = tension < 0.5 * EA * toe
+    assert on_toe.any() and not on_toe.all()  # both branches of the curve are exercised
+    assert np.max(np.abs(system.node_position - position)) < 1e-9 * SPAN
+    # the linear law's draped state is far from it (its strains T/EA, against √(2ε_t·T/EA) and T/EA + ε_t/2)
+    _, _, linear, _ = exact_discrete_chain(masses, n_segments)
+    assert np.max(np.abs(linear - position)) > 1e-2 * SPAN

@@ -13,7 +13,7 @@ import numpy as np
 
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators
-from rtns.core.equations import ROCKET_DOF, Model
+from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Model
 from rtns.core.stepping import align_to_output, highest_rate, stable_step
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
@@ -97,7 +97,8 @@ def make_model(config: SystemConfig, system: System) -> Model:
         ),
         rail=(rail.length_m, *r.centroid, r.pitch) if rail else (0.0, 0.0, 0.0, 0.0),
         bridle=_bridle(config, system),
-        mouth=(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N) if stow else (0.0, 0.0, 0.0),
+        mouth=(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length) if stow
+        else (0.0, 0.0, 0.0, 0.0),
         viscoelastic=bool(np.any(system.branch_stiffness > 0)),
     )
 
@@ -146,7 +147,9 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     kind = system.node_kind.copy()
     peak = np.zeros(system.n_nodes - 1)
     branch = np.zeros(system.n_nodes - 1)
-    on_rail = np.array([1 if config.launch_rail else 0], dtype=np.int64)
+    latches = np.zeros(N_LATCHES, dtype=np.int64)
+    latches[RAIL_LATCH] = config.launch_rail is not None
+    latches[MOUTH_LATCH] = config.stowage is not None
     release_time = np.full(system.n_nodes, np.nan)
     energy = np.zeros(integrators.N_ENERGY)
     stop_mode = (
@@ -167,7 +170,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
-            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, on_rail, release_time, energy,
+            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
             tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
         )
 
@@ -195,7 +198,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         raise SimulationError(_blow_up_message(code, int(status[3]), t_stop, system, step))
     if code == integrators.RUNNING:  # reached t_end: keep the final state too
         final = _Buffers(1, y.size, system.n_nodes - 1)
-        integrators.record_sample(model, t_stop, y, kind, peak, branch, on_rail, 0, final.t, final.y,
+        integrators.record_sample(model, t_stop, y, kind, peak, branch, latches, 0, final.t, final.y,
                                   final.tension)
         samples.append(final.take(1))
     t_out, y_out, tension_out = (np.concatenate(parts) for parts in zip(*samples))

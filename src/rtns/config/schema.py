@@ -257,6 +257,11 @@ class Stowage(Strict):
     mouth_x_m: float
     mouth_y_m: float
     holding_force_N: NonNegative = 0.0
+    initial_slack_m: NonNegative = Field(
+        0.0,
+        description="line out of the mouth before launch beyond the straight distance from the tow point "
+        "(the bridle's strap included): 0 lays it taut; the rest waits in the container",
+    )
 
 
 class Mesh(Strict):

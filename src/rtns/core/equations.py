@@ -36,6 +36,13 @@ ROCKET_DOF = 3
 # integrator's check; halves the cost of the element loop (results change only at round-off)
 FAST_MATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
+# the `latches` array: conditions that hold from the start until an event ends them for good
+# (rtns.core.integrators): the rocket on its launch rail; the stowed line stuck in the container, its pile's
+# friction holding the line that hangs out of the mouth like an anchor, until the pull exceeds the holding
+# force and the line breaks away into payout
+RAIL_LATCH, MOUTH_LATCH = 0, 1
+N_LATCHES = 2
+
 # power terms written by `derivatives`, integrated by the integrator into the energy account (W)
 (P_THRUST, P_ELASTIC, P_DAMPING, P_AERO, P_GROUND, P_PAYOUT) = range(6)
 N_POWER = 6
@@ -71,7 +78,7 @@ Model = namedtuple(
         "ground",  # (on, ω², 2ζω, μ, v_reg)
         "rail",  # (length, x0, y0, θ0); length 0: none
         "bridle",  # (length, stiffness, damping coefficient); length 0: rigid tow
-        "mouth",  # (x, y, holding force)
+        "mouth",  # (x, y, holding force, tie length: the line out of it at t = 0)
         "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
     ],
 )
@@ -85,7 +92,7 @@ def tail_point(q, qd, l0):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def element_forces(model, pos, vel, kind, peak, branch, node_force, element_tension, element_strain, power):
+def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, element_tension, element_strain, power):
     """Tension (the law plus its viscoelastic branch force ``branch``), payout and line drag of every element
     added to its nodes, then each node's weight, bar drag and ground contact (eqs. 40, 42)."""
     n = pos.shape[0]
@@ -108,7 +115,8 @@ def element_forces(model, pos, vel, kind, peak, branch, node_force, element_tens
         ux, uy = dx / length, dy / length
         dvx, dvy = vel[e + 1, 0] - vel[e, 0], vel[e + 1, 1] - vel[e, 1]
         ldot = dvx * ux + dvy * uy
-        if kind[e + 1] == STOWED and kind[e] != STOWED:
+        leaving = kind[e + 1] == STOWED and kind[e] != STOWED  # the element at the container mouth
+        if leaving and latches[MOUTH_LATCH] == 0:
             # payout through the mouth: only the hold-back acts, the holding force plus λ·v_p², with v_p the
             # free node's speed away from the mouth (the stowed node is at rest). Within a step the free node
             # may overshoot the rest length before the node enters; that stretch is not the rope's.
@@ -118,7 +126,14 @@ def element_forces(model, pos, vel, kind, peak, branch, node_force, element_tens
             row = model.law_params
             params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
             ea = model.axial_stiffness[e]
-            t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
+            if leaving:
+                # stuck in the container: the line out of the mouth tied to the pile, whose friction holds at
+                # most the holding force
+                tie = model.mouth[3]
+                t_el = min(tension(model.law_id[e], params, ea, (length - tie) / tie, ldot / tie, 0.0),
+                           model.mouth[2])
+            else:
+                t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
             t = t_el
             if strain > 0.0:
                 t = max(0.0, t_el + branch[e])
@@ -244,7 +259,7 @@ def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def derivatives(model, t, y, kind, peak, branch, on_rail, dy, pos, vel, node_force, tension_out, strain_out, power):
+def derivatives(model, t, y, kind, peak, branch, latches, dy, pos, vel, node_force, tension_out, strain_out, power):
     """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions, powers)."""
     ndof = y.size // 2
     n = pos.shape[0]
@@ -261,7 +276,7 @@ def derivatives(model, t, y, kind, peak, branch, on_rail, dy, pos, vel, node_for
         tx, ty, tvx, tvy = tail_point(q, qd, model.tail_distance)
         if kind[0] == ATTACHED:
             pos[0, 0], pos[0, 1], vel[0, 0], vel[0, 1] = tx, ty, tvx, tvy
-    element_forces(model, pos, vel, kind, peak, branch, node_force, tension_out, strain_out, power)
+    element_forces(model, pos, vel, kind, peak, branch, latches, node_force, tension_out, strain_out, power)
     for k in range(ndof):
         dy[k] = qd[k]
         dy[ndof + k] = 0.0
@@ -274,7 +289,7 @@ def derivatives(model, t, y, kind, peak, branch, on_rail, dy, pos, vel, node_for
             node_force[0, 0] -= tail_fx
             node_force[0, 1] -= tail_fy
             md = 0.0
-        rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail[0] != 0,
+        rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, latches[RAIL_LATCH] != 0,
                              dy[ndof : ndof + ROCKET_DOF])
     else:
         for k in range(ROCKET_DOF):

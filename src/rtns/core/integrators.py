@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from rtns.core.damping import relax_branches
-from rtns.core.equations import N_POWER, ROCKET_DOF, derivatives, tail_point
+from rtns.core.equations import MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, tail_point
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 from rtns.physics.tension import energy_at_peak, loading_strain
 
@@ -178,11 +178,11 @@ def _track_step(model, t, y, element_tension, tow_elements, retaining, track):
 
 
 @njit(cache=True)
-def record_sample(model, t, y, kind, peak, branch, on_rail, index, out_t, out_y, out_tension):
+def record_sample(model, t, y, kind, peak, branch, latches, index, out_t, out_y, out_tension):
     """Write the state y(t) and its element tensions into row ``index`` of the output arrays."""
     n = model.node_mass.size
     tension = np.empty(n - 1)
-    derivatives(model, t, y, kind, peak, branch, on_rail, np.empty_like(y), np.empty((n, 2)), np.empty((n, 2)),
+    derivatives(model, t, y, kind, peak, branch, latches, np.empty_like(y), np.empty((n, 2)), np.empty((n, 2)),
                 np.empty((n, 2)), tension, np.empty(n - 1), np.empty(N_POWER))
     out_t[index] = t
     out_y[index, :] = y
@@ -202,24 +202,37 @@ def _at_rest(y, kind, rest_speed):
 
 
 @njit(cache=True)
-def _on_rail_check(model, t, y, on_rail, track):
+def _on_rail_check(model, t, y, latches, track):
     """The rocket leaves the rail for good once its centroid has travelled the rail's length along it."""
     length, x0, y0, angle = model.rail
     travelled = (y[1] - x0) * np.cos(angle) + (y[2] - y0) * np.sin(angle)
     if travelled >= length:
-        on_rail[0] = 0
+        latches[RAIL_LATCH] = 0
         track[RAIL_T] = t
 
 
 @njit(cache=True)
+def _break_away(model, kind, tension, latches):
+    """The line stuck in the container breaks away for good once the element leaving the mouth pulls with the
+    holding force; until then that element is an ordinary one tied to the pile, its pull capped there
+    (rtns.core.equations.element_forces). Returns True if it did."""
+    for e in range(kind.size - 1):
+        if kind[e + 1] == STOWED and kind[e] != STOWED and tension[e] >= model.mouth[2]:
+            latches[MOUTH_LATCH] = 0
+            return True
+    return False
+
+
+@njit(cache=True)
 def advance(
-    model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, on_rail, release_time, energy,
+    model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
     tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status,
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
     Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the release of held bars
-    (Section 3.3.2), payout of stowed nodes, the rail, running extremes, landing and rest; then one step,
+    (Section 3.3.2), payout of stowed nodes, the line's break-away from the container, the rail, running
+    extremes, landing and rest; then one step,
     followed by the update of the viscoelastic branches (rtns.core.damping), implicit in the velocities.
     Samples every step index (counted from step0) divisible by sample_every into out_*; status receives
     [code, steps taken, samples written, index of the offending node/element].
@@ -246,7 +259,7 @@ def advance(
     status[0] = RUNNING
     for k in range(n_steps):
         t = t0 + k * dt
-        derivatives(model, t, y, kind, peak, branch, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
+        derivatives(model, t, y, kind, peak, branch, latches, k1, pos, vel, node_force, tension, strain, power[0])
         bad = _first_non_finite_node(y)
         if bad != -2:
             status[0], status[1], status[2], status[3] = NON_FINITE, k, n_out, bad
@@ -259,13 +272,15 @@ def advance(
         changed = release_held_nodes(
             t, kind, node_force, settings[RELEASE_THRESHOLD], settings[RELEASE_FRICTION], release_time
         )
-        if pay_out(model, t, y, kind, peak, release_time, energy):
+        if latches[MOUTH_LATCH] != 0 and _break_away(model, kind, tension, latches):
             changed = True
-        if on_rail[0] != 0:
-            _on_rail_check(model, t, y, on_rail, track)
-            changed = changed or on_rail[0] == 0
+        if latches[MOUTH_LATCH] == 0 and pay_out(model, t, y, kind, peak, release_time, energy):
+            changed = True  # nothing pays out while the line is stuck in the container
+        if latches[RAIL_LATCH] != 0:
+            _on_rail_check(model, t, y, latches, track)
+            changed = changed or latches[RAIL_LATCH] == 0
         if changed:
-            derivatives(model, t, y, kind, peak, branch, on_rail, k1, pos, vel, node_force, tension, strain, power[0])
+            derivatives(model, t, y, kind, peak, branch, latches, k1, pos, vel, node_force, tension, strain, power[0])
         landed = _track_step(model, t, y, tension, tow_elements, retaining, track)
         stop = (landed and stop_mode == STOP_AT_LANDING) or (
             stop_mode == STOP_AT_REST and not np.isnan(track[LAND_T]) and _at_rest(y, kind, settings[REST_SPEED])
@@ -283,15 +298,15 @@ def advance(
         if integrator == RK4:
             for j in range(y.size):
                 stage[j] = y[j] + 0.5 * dt * k1[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, on_rail, k2, pos, vel, node_force, tension, strain,
+            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, latches, k2, pos, vel, node_force, tension, strain,
                         power[1])
             for j in range(y.size):
                 stage[j] = y[j] + 0.5 * dt * k2[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, on_rail, k3, pos, vel, node_force, tension, strain,
+            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, latches, k3, pos, vel, node_force, tension, strain,
                         power[2])
             for j in range(y.size):
                 stage[j] = y[j] + dt * k3[j]
-            derivatives(model, t + dt, stage, kind, peak, branch, on_rail, k4, pos, vel, node_force, tension, strain,
+            derivatives(model, t + dt, stage, kind, peak, branch, latches, k4, pos, vel, node_force, tension, strain,
                         power[3])
             for j in range(y.size):
                 y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])

@@ -16,7 +16,7 @@ from rtns.config.loading import ConfigError
 from rtns.config.schema import SystemConfig
 from rtns.core import kinds
 from rtns.physics import tension, thrust
-from rtns.system.statics import StaticsError, solve_draped_state
+from rtns.system.statics import StaticsError, draped_forces, solve_draped_state
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,7 @@ class System:
     gravity: float
     tow_elements: np.ndarray  # the first section: the wire rope
     retaining_elements: np.ndarray  # the last section when it ends at a fixing point
+    mouth_tie_length: float = 0.0  # line out of the mouth in the element leaving it at t = 0 (m)
     statics_residual_N: float | None = None
     statics_iterations: int | None = None
     section_names: tuple[str, ...] = field(default_factory=tuple)
@@ -104,7 +105,7 @@ def build_system(config: SystemConfig) -> System:
     fields = {k: parts[k] for k in (
         "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "branch_stiffness", "branch_time",
         "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "node_bar_mass", "law_id",
-        "law_params", "tow_elements", "retaining_elements",
+        "law_params", "tow_elements", "retaining_elements", "mouth_tie_length",
     )}
     return System(
         **fields,
@@ -122,45 +123,74 @@ def build_system(config: SystemConfig) -> System:
     )
 
 
-def _statics_problem(config: SystemConfig, parts: dict, rocket: RocketBody | None) -> dict:
+def statics_forces(config: SystemConfig, system: System, position: np.ndarray | None = None) -> np.ndarray:
+    """The net force (N) on every node under the forces the draped state balances — the kernel's at t = 0, at
+    rest: each element's law on first loading, the bridle's strap, the payout's hold-back, weight and ground —
+    at ``position`` (default: the system's initial positions); zero on the nodes the kernel does not move.
+    Its largest magnitude at the draped state is ``statics_residual_N``."""
+    drag = (system.drag_normal_width, system.drag_tangential_width, system.node_drag_area)
+    problem = _statics_problem(config, system.node_kind, system.law_id, system.law_params, system.rocket, drag)
+    return draped_forces(
+        system.node_position if position is None else position, system.node_mass,
+        _tied_rest_length(system.node_kind, system.rest_length, system.mouth_tie_length),
+        system.axial_stiffness, system.gravity, problem["anchored"], ground_stiffness_per_mass(config),
+        law_id=problem["law_id"], law_params=problem["law_params"], hold_back=problem["hold_back"],
+        strap=problem["strap"], wind=problem["wind"],
+    )
+
+
+def _statics_problem(config: SystemConfig, kind, law_id, law_params, rocket: RocketBody | None, drag) -> dict:
     """What the kernel integrates at t = 0, for statics: the anchors are the nodes the kernel does not move
-    (every kind but FREE), each element's own law, the payout element's hold-back (the holding force on the
-    last free node towards the first stowed one: rtns.core.equations.element_forces) and, with a bridle, the
-    strap from the tail to the free node 0 (rtns.core.equations.bridle_pull)."""
-    kind = parts["node_kind"]
-    n = kind.size
-    hold_back = np.full(n - 1, np.nan)
-    if config.stowage is not None:
-        payout = np.flatnonzero((kind[1:] == kinds.STOWED) & (kind[:-1] != kinds.STOWED))
-        hold_back[payout] = config.stowage.holding_force_N
+    (every kind but FREE), each element's own law (the element leaving the mouth is tied to the pile at the
+    start, rtns.core.equations.MOUTH_LATCH: an ordinary element of rest length
+    :attr:`System.mouth_tie_length`), with a bridle the strap from the tail to
+    the free node 0 (rtns.core.equations.bridle_pull), and in a wind the drag of the still line (``drag``:
+    C_n·w and C_t·w per element, C_d·A per node)."""
     strap = None
     tow = config.rocket.tow if config.rocket is not None else None
-    if config.chain is None and tow is not None and tow.kind == "bridle" and kind[0] == kinds.FREE:
+    if rocket is not None and tow is not None and tow.kind == "bridle" and kind[0] == kinds.FREE:
         strap = (rocket.tail(), tow.length_m, tow.stiffness_N_per_m)
-    return dict(
-        anchored=kind != kinds.FREE,
-        law_id=parts["law_id"],
-        law_params=parts["law_params"],
-        hold_back=hold_back,
-        strap=strap,
-    )
+    env = config.environment
+    wind = (0.5 * env.air_density_kg_m3, env.wind_speed_mps, env.wind_reference_height_m, env.wind_profile_exponent,
+            *drag)
+    return dict(anchored=kind != kinds.FREE, law_id=law_id, law_params=law_params, hold_back=None,
+                strap=strap, wind=wind)
+
+
+def _tied_rest_length(kind: np.ndarray, rest_length: np.ndarray, tie: float) -> np.ndarray:
+    """Rest lengths at t = 0, the element leaving the container mouth holding only the line out of it."""
+    rest = rest_length.copy()
+    rest[(kind[1:] == kinds.STOWED) & (kind[:-1] != kinds.STOWED)] = tie
+    return rest
 
 
 def _draped_state(config: SystemConfig, parts: dict, rocket: RocketBody | None):
     """The initial draped state (eq. 43) under the kernel's forces; (position, residual N, iterations)."""
-    problem = _statics_problem(config, parts, rocket)
+    drag = (parts["drag_normal_width"], parts["drag_tangential_width"], parts["node_drag_area"])
+    problem = _statics_problem(config, parts["node_kind"], parts["law_id"], parts["law_params"], rocket, drag)
     names = np.array(parts["element_section"])
-    _check_spans(parts["position"], problem["anchored"], parts["rest_length"], names,
+    rest = _tied_rest_length(parts["node_kind"], parts["rest_length"], parts["mouth_tie_length"])
+    _check_spans(parts["position"], problem["anchored"], rest, names,
                  hold_back=problem["hold_back"], strap=problem["strap"])
     try:
         solution = solve_draped_state(
-            parts["position"], parts["node_mass"], parts["rest_length"], parts["axial_stiffness"],
+            parts["position"], parts["node_mass"], rest, parts["axial_stiffness"],
             config.environment.gravity_mps2, problem["anchored"], ground=ground_stiffness_per_mass(config),
             law_id=problem["law_id"], law_params=problem["law_params"], hold_back=problem["hold_back"],
-            strap=problem["strap"], element_names=names,
+            strap=problem["strap"], wind=problem["wind"], element_names=names,
         )
     except StaticsError as err:
         raise ConfigError(f"initial draped state (eq. 43): {err}") from None
+    leaving = np.flatnonzero((parts["node_kind"][1:] == kinds.STOWED) & (parts["node_kind"][:-1] != kinds.STOWED))
+    for e in leaving:
+        pull = float(solution.tension[e])
+        if pull > config.stowage.holding_force_N:
+            raise ConfigError(
+                f"stowage.holding_force_N: the line hanging out of the container mouth pulls {pull:.3g} N at rest, "
+                f"more than the {config.stowage.holding_force_N:.3g} N the stowed pile holds, so it would slide out "
+                "before launch; raise the holding force, lay more line out (stowage.initial_slack_m) or move the "
+                "mouth nearer the rocket"
+            )
     return solution.position, solution.residual_N, solution.newton_iterations
 
 
@@ -274,8 +304,9 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
         target = s.segment_length_m or config.mesh.segment_length_m
         n_seg = max(1, round(s.length_m / target))
         has_bars = s.supporting_bar_mass_kg is not None
-        bar_follows = k + 1 < len(sections) and sections[k + 1].supporting_bar_mass_kg is not None
-        lengths = _unit_segments(s.length_m, n_seg, has_bars, has_bars or bar_follows, levels)
+        bar_before = k > 0 and sections[k - 1].supporting_bar_mass_kg is not None  # the last bar starts this one
+        bar_after = k + 1 < len(sections) and sections[k + 1].supporting_bar_mass_kg is not None
+        lengths = _unit_segments(s.length_m, n_seg, has_bars or bar_before, has_bars or bar_after, levels)
         if s.supporting_bar_mass_kg is not None:
             add_bar(s)
             node_section[-1] = s.name
@@ -323,16 +354,13 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
         if config.release.hold_supporting_bars:
             kind[bars] = kinds.HELD
     kind[held_nodes] = kinds.HELD
-    anchored = np.zeros(n, dtype=bool)
-    anchored[[0, n - 1]] = True
-    anchored[bars] = True
+    tie = 0.0
     if stowed_nodes:
-        stowed = _stowed_nodes(config, position[0], rest_a, np.array(stowed_nodes))
+        strap = tow.length_m if tow.kind == "bridle" else 0.0
+        stowed, tie = _stowed_nodes(config, rocket.tail(), strap, rest_a, np.array(stowed_nodes))
         position[stowed] = (config.stowage.mouth_x_m, config.stowage.mouth_y_m)
         kind[stowed] = kinds.STOWED
-        anchored[stowed] = True
     props = _element_properties(sections, np.array(elem_sec), rest_a)
-    _check_spans(position, anchored, rest_a, np.array(props["element_section"]))
     elem_section_a = np.array(props["element_section"])
     names = [s.name for s in sections]
     return dict(
@@ -348,9 +376,9 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
         **props,
         tow_elements=np.flatnonzero(elem_section_a == names[0]),
         retaining_elements=np.flatnonzero(elem_section_a == names[-1]) if len(names) > 1 else np.zeros(0, int),
-        anchored=anchored,
         solve_statics=True,
         section_names=names,
+        mouth_tie_length=tie,
     )
 
 
@@ -371,19 +399,27 @@ def _unit_segments(length: float, n_seg: int, graded_start: bool, graded_end: bo
     return (towards_end(seg)[::-1] if graded_start else []) + middle + (towards_end(seg) if graded_end else [])
 
 
-def _stowed_nodes(config: SystemConfig, first: np.ndarray, rest_length: np.ndarray, candidates: np.ndarray):
-    """Nodes of the stowed sections still in the container: those beyond the line needed to reach the mouth
-    from the first lumped mass (that stretch hangs between them)."""
-    mouth = np.array([config.stowage.mouth_x_m, config.stowage.mouth_y_m])
-    reach = float(np.hypot(*(mouth - first)))
+def _stowed_nodes(config: SystemConfig, tail: np.ndarray, strap: float, rest_length: np.ndarray,
+                  candidates: np.ndarray) -> tuple[np.ndarray, float]:
+    """The nodes still in the container, and the tie length: the line out of the mouth in the element that
+    leaves it. The line out is the straight distance from the tail to the mouth less the strap, plus the
+    initial slack, whatever the mesh; the element leaving the mouth holds the part of it beyond its last free
+    node, tied to the pile until the line breaks away (rtns.core.equations, MOUTH_LATCH)."""
+    stow = config.stowage
+    out = max(float(np.hypot(stow.mouth_x_m - tail[0], stow.mouth_y_m - tail[1])) - strap, 0.0) + stow.initial_slack_m
     along = np.concatenate(([0.0], np.cumsum(rest_length)))
-    inside = candidates[along[candidates] >= reach]
+    inside = candidates[along[candidates] >= out]
+    if out <= 0.0:
+        raise ConfigError(
+            "stowage.initial_slack_m: the container mouth is within the bridle's strap of the tail, so no line "
+            "would be out of it before launch; lay some out (a positive initial slack) or move the mouth"
+        )
     if inside.size == 0:
         raise ConfigError(
-            f"stowage: the container mouth is {reach:.3f} m from the tow point, more than the stowed sections' "
-            f"{along[candidates[-1]]:.3f} m of line"
+            f"stowage: the line out of the container mouth ({out:.3f} m: the distance from the tow point plus "
+            f"stowage.initial_slack_m) is more than the stowed sections' {along[candidates[-1]]:.3f} m of line"
         )
-    return inside
+    return inside, out - along[inside[0] - 1]
 
 
 def _check_spans(position, anchored, rest_length, element_section, max_strain=0.02, *, hold_back=None,
@@ -461,6 +497,7 @@ def _chain_parts(config: SystemConfig) -> dict:
         tow_elements=np.arange(n - 1),
         retaining_elements=np.zeros(0, dtype=int),
         anchored=anchored,
+        mouth_tie_length=0.0,
         solve_statics=chain.solve_statics,
         section_names=["chain"],
     )

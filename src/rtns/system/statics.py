@@ -12,29 +12,39 @@ t = 0 (its kernel is not imported here; ``tests/test_statics_layouts.py`` checks
 * the payout: the element from the last free node to the first stowed one does not stretch, it holds the free
   node back towards the container mouth with the constant holding force (the λ·v² term is zero at rest);
 * the ground: a penalty support m·ω_g²·(−y) below y = 0 on every free node; friction is zero at rest, so line
-  lying on the ground is either slack or carries the same horizontal tension as the line hanging above it.
+  lying on the ground is either slack or carries the same horizontal tension as the line hanging above it;
+* in a wind, the drag of the still line (rtns.physics.aerodynamics), balanced last (below).
 
-These forces derive from a potential that is convex in the node positions (each element's energy is convex and
-non-decreasing in its length, the strap and the ground are convex penalties, the hold-back's potential H·|x − mouth|
-is convex), so every equilibrium is a minimum of the total potential energy and the solver minimises it:
+Without the wind these forces derive from a potential that is convex in the node positions (each element's
+energy is convex and non-decreasing in its length, the strap and the ground are convex penalties, the
+hold-back's potential H·|x − mouth| is convex), so every equilibrium is a minimum of the total potential energy,
+and the solver minimises it (:data:`STAGES`, each tried only if the one before fails):
 
 1. a first guess span by span between consecutive anchors (the tow point or the tail, the supporting bars on
    their rails, the container mouth, the fixing point): the discrete elastic chain solved exactly by shooting
-   on its end tension (H, V0) with each element's own law (a nested bracketed search where the direct root
-   finder fails: deep, narrow or vertical spans); a span that would hang below the ground hangs vertically
-   from its anchors and lies on the ground in between if it is long enough, else its nodes below y = 0 are put
-   on the ground; the line to the container mouth is laid towards it;
+   on its end tension (H, V0) with each element's own law (where the root finder fails, a narrow span hanging
+   straight down from both anchors with a slack lowest segment, or a nested bracketed search); the line to
+   the container mouth shot on the direction of its hold-back; a span that would hang below the ground hangs
+   straight down from its anchors and lies slack on the ground between if it is long enough, else lies along
+   a trapezoid (down to the ground, taut along it) or has its nodes below y = 0 put on the ground, whichever
+   has the lower energy;
 2. Newton's method on the whole chain with the analytic tangent stiffness (the toe's EA·ε/ε_t, zero while
    slack), made globally convergent by a Levenberg–Marquardt damping accepted on the decrease of the
-   potential energy; failing that
-3. dynamic relaxation (pseudo-dynamics with kinetic damping, fictitious masses from each node's stiffness)
-   with the same forces, then Newton again; failing that
-4. continuation: the ground raised in steps from below the line hanging free to y = 0, Newton at each step.
+   potential energy;
+3. continuation in the laws' kink: every element given a toe of 1e-3, then 1e-4, … 1e-7, then its own law;
+4. dynamic relaxation (pseudo-dynamics with kinetic damping, fictitious masses bounding each node's
+   stiffness) with the same forces, then Newton again;
+5. continuation in the ground: raised in steps from below the line hanging free to y = 0.
 
-Newton stops when no free node is left with an acceleration above ``tol_acceleration`` (1e-9 m/s²), or, where the
-rounding of the positions makes that unreachable (one unit in the last place of a coordinate of a stiff steel
-rope moves its nodes' force by ~1e-8 N), when it no longer improves; the largest force left on a free node is
-reported as ``statics_residual_N``.
+Newton stops when no free node is left with an acceleration above ``tol_acceleration`` (1e-9 m/s²), or above
+what the rounding of its coordinates leaves where that is larger (half a unit in the last place of each
+coordinate through the node's stiffness: ~1e-7 m/s² on the paper's steel wire rope, 4e7 N/m per 0.3 m segment
+on 0.15 kg nodes); the largest force left on a free node is reported as ``statics_residual_N``.
+
+The wind's drag is not conservative: from the still-air equilibrium, Newton's method on the whole force (the
+drag's tangent by differences), else after dynamic relaxation in the wind, else with the wind raised in steps.
+Friction is zero at rest, so a wind on line lying slack on the ground may have no equilibrium near the
+still-air one; the still-air state is then kept, and ``statics_residual_N`` reports the drag left on it.
 """
 
 from __future__ import annotations
@@ -63,7 +73,7 @@ class StaticSolution:
     residual_N: float  # largest force imbalance on a free node
     newton_iterations: int
     max_acceleration: float = 0.0  # largest |force| / mass of a free node (m/s²)
-    method: str = "newton"  # which stage found it: newton, dynamic relaxation, continuation
+    method: str = "newton"  # the stage that found it (STAGES), with " + wind" where the wind's drag is balanced
 
 
 # --- element laws (first loading, no memory) -----------------------------------------------------------------
@@ -111,6 +121,28 @@ def loading_strain(force, stiffness, toe):
 # --- the chain and its forces ---------------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class _Wind:
+    half_rho: float  # ½ρ (kg/m³)
+    speed: float  # m/s at the reference height
+    reference_height: float
+    exponent: float
+    normal_width: np.ndarray  # (elements,) C_n·w (m)
+    tangential_width: np.ndarray  # (elements,) C_t·w (m)
+    node_area: np.ndarray  # (nodes,) C_d·A (m²)
+
+
+def _wind_at(height, speed, reference_height, exponent):
+    """rtns.physics.aerodynamics.wind_at on arrays: zero at and below the ground."""
+    height = np.asarray(height, float)
+    if speed == 0.0:
+        return np.zeros_like(height)
+    above = height > 0.0
+    if exponent == 0.0:
+        return np.where(above, speed, 0.0)
+    return np.where(above, speed * (np.where(above, height, 1.0) / reference_height) ** exponent, 0.0)
+
+
 class _Chain:
     """The static problem: nodes (anchored or free), elements (elastic or constant hold-back), weight, ground."""
 
@@ -130,6 +162,8 @@ class _Chain:
         index[self.free_nodes] = np.arange(self.free_nodes.size)
         self.index = index
         self.m_free = self.mass[self.free_nodes]
+        self.wind = None  # _Wind: the drag of still line in a wind (not conservative: balanced last)
+        self.wind_scale = 0.0  # the fraction of the wind speed applied
 
     # element state, written in the kernel's order of operations (rtns.core.equations.element_forces)
     def elements(self, x):
@@ -161,7 +195,32 @@ class _Chain:
         if self.ground > 0:
             below = x[:, 1] < self.floor
             force[:, 1] += np.where(below, self.mass * (self.ground * (self.floor - x[:, 1])), 0.0)
+        if self.wind is not None and self.wind_scale > 0:
+            force += self.drag(x)
         force[~self.free] = 0.0
+        return force
+
+    def drag(self, x):
+        """The wind's drag on the still line (rtns.physics.aerodynamics, as the kernel applies it): each
+        element's normal and tangential drag at its midpoint's wind, half to each node; a free bar's point drag."""
+        w = self.wind
+        length, _, ux, uy, _, _, folded = self.elements(x)
+        speed = self.wind_scale * w.speed
+        rvx = -_wind_at(0.5 * (x[:-1, 1] + x[1:, 1]), speed, w.reference_height, w.exponent)
+        vt = rvx * ux
+        nx, ny = rvx - vt * ux, -vt * uy
+        vn = np.sqrt(nx * nx + ny * ny)
+        fn = -w.half_rho * w.normal_width * length * vn
+        ft = -w.half_rho * w.tangential_width * length * np.abs(vt) * vt
+        fx = np.where(folded, 0.0, fn * nx + ft * ux)
+        fy = np.where(folded, 0.0, fn * ny + ft * uy)
+        force = np.zeros_like(x)
+        force[:-1, 0] += 0.5 * fx
+        force[:-1, 1] += 0.5 * fy
+        force[1:, 0] += 0.5 * fx
+        force[1:, 1] += 0.5 * fy
+        node_wind = -_wind_at(x[:, 1], speed, w.reference_height, w.exponent)
+        force[:, 0] += np.where(self.free, -w.half_rho * w.node_area * np.abs(node_wind) * node_wind, 0.0)
         return force
 
     def free_forces(self, x):
@@ -228,7 +287,8 @@ class _Chain:
     def node_stiffness(self, x):
         """An upper bound of each free node's stiffness (Gershgorin, every element taut at its full EA)."""
         length, _, _, _, tension, _, folded = self.elements(x)
-        k = np.where(self.is_pull, 0.0, self.ea / self.rest) + np.where(folded, 0.0, tension / np.maximum(length, 1e-300))
+        geometric = np.where(folded, 0.0, tension / np.maximum(length, 1e-300))
+        k = np.where(self.is_pull, 0.0, self.ea / self.rest) + geometric
         total = np.zeros(self.mass.size)
         total[:-1] += 2.0 * k
         total[1:] += 2.0 * k
@@ -238,8 +298,8 @@ class _Chain:
         return s
 
     def roundoff_acceleration(self, x):
-        """The acceleration one unit in the last place of the coordinates leaves on each free node: the floor
-        below which no set of floating-point positions can go."""
+        """The acceleration that rounding the coordinates (half a unit in the last place of each, through the
+        node's stiffness bound) can leave on each free node: the floor no floating-point positions go below."""
         ulp = np.spacing(np.maximum(np.abs(x[self.free_nodes]).max(axis=1), 1.0))
         # half a unit on every coordinate of the node and its neighbours, through the stiffness bound
         return 0.5 * ulp * self.node_stiffness(x) / self.m_free
@@ -349,6 +409,112 @@ def _newton(chain: _Chain, x, tol_acc, max_iterations=400, max_step=None, tol_fo
     return _Outcome(x, False, max_iterations, worst)
 
 
+def _full_band(symmetric):
+    """The (7, n) general band of scipy.linalg.solve_banded((3, 3), …) from a symmetric upper (4, n) band."""
+    n = symmetric.shape[1]
+    band = np.zeros((7, n))
+    band[:4] = symmetric
+    for k in (1, 2, 3):
+        band[3 + k, : n - k] = symmetric[3 - k, k:]
+    return band
+
+
+def _drag_band(chain: _Chain, x):
+    """−∂(drag)/∂x over the free coordinates by forward differences, three colours of nodes at a time (a node's
+    drag depends on its neighbours only), in the (7, n) general band form."""
+    free = chain.free_nodes
+    n = x.shape[0]
+    band = np.zeros((7, 2 * free.size))
+    base = chain.drag(x)
+    for colour in range(3):
+        moved_nodes = free[free % 3 == colour]
+        for d in range(2):
+            h = 1e-7 * np.maximum(np.abs(x[moved_nodes, d]), 1.0)
+            moved = x.copy()
+            moved[moved_nodes, d] += h
+            delta = chain.drag(moved) - base
+            for offset in (-1, 0, 1):
+                q = moved_nodes + offset
+                ok = (q >= 0) & (q < n)
+                ok[ok] &= chain.free[q[ok]]
+                col = 2 * chain.index[moved_nodes[ok]] + d
+                for r in range(2):
+                    row = 2 * chain.index[q[ok]] + r
+                    np.add.at(band, (3 + row - col, col), -delta[q[ok], r] / h[ok])
+    return band
+
+
+def _windy_newton(chain: _Chain, x, tol_acc, max_iterations=40):
+    """Newton's method on the whole force with the wind's drag (not conservative, so no energy to descend):
+    the tangent is the elastic one plus the drag's by differences; full steps (capped in length), the best
+    point kept, stopped when no step halves its residual six times running. The drag's tangent by differences
+    and the wind's rounding leave ~1e-8 m/s²: converged within twenty times the coordinates' rounding."""
+    x = x.copy()
+    free = chain.free_nodes
+    if free.size == 0:
+        return _Outcome(x, True, 0, 0.0)
+    max_step = max(float(np.sum(chain.rest)), 1.0)
+
+    def measure(p):
+        f = chain.free_forces(p)
+        acc = np.hypot(f[:, 0], f[:, 1]) / chain.m_free
+        target = np.maximum(tol_acc, chain.roundoff_acceleration(p))
+        return float(acc.max()), float(np.max(acc / target)), f
+
+    reference = np.repeat(chain.m_free * max(chain.gravity, 1.0), 2)
+    worst, ratio, force = measure(x)
+    best = (ratio, worst, x)
+    stalled = 0
+    for iteration in range(max_iterations):
+        if ratio <= 1.0:
+            return _Outcome(x, True, iteration, worst)
+        band = _full_band(chain.stiffness_band(x)) + _drag_band(chain, x)
+        band[3] += 1e-9 * (np.abs(band[3]) + reference)  # slack line on the ground has no stiffness along it
+        try:
+            step = scipy.linalg.solve_banded((3, 3), band, force.ravel(), check_finite=False).reshape(-1, 2)
+        except (np.linalg.LinAlgError, ValueError):
+            break
+        largest = float(np.max(np.hypot(step[:, 0], step[:, 1])))
+        if not math.isfinite(largest):
+            break
+        if largest > max_step:
+            step *= max_step / largest
+        x = x.copy()
+        x[free] += step
+        worst, ratio, force = measure(x)
+        if not math.isfinite(ratio):
+            break
+        stalled = 0 if ratio < 0.5 * best[0] else stalled + 1
+        if ratio < best[0]:
+            best = (ratio, worst, x)
+        if stalled >= 6:
+            break
+    ratio, worst, x = best
+    return _Outcome(x, ratio <= 20.0, max_iterations, worst)
+
+
+def _in_the_wind(chain: _Chain, x, tol_acc):
+    """From the still-air equilibrium to the one in the wind: directly, else after dynamic relaxation in the
+    wind, else with the wind's speed raised in quarters."""
+    chain.wind_scale = 1.0
+    outcome = _windy_newton(chain, x, tol_acc)
+    if outcome.converged:
+        return outcome
+    iterations = outcome.iterations
+    outcome = _windy_newton(chain, _relax(chain, outcome.x, steps=5000), tol_acc)
+    if outcome.converged:
+        return _Outcome(outcome.x, True, iterations + outcome.iterations, outcome.acceleration)
+    iterations += outcome.iterations
+    for scale in (0.25, 0.5, 0.75, 1.0):
+        chain.wind_scale = scale
+        outcome = _windy_newton(chain, x, tol_acc if scale == 1.0 else max(tol_acc, 1e-6))
+        iterations += outcome.iterations
+        if not outcome.converged:
+            break
+        x = outcome.x
+    return _Outcome(outcome.x, outcome.converged, iterations, outcome.acceleration)
+
+
 def _relax(chain: _Chain, x, steps=20000, target=1e-4):
     """Dynamic relaxation with kinetic damping: x' = x + v, v' = v + F/M with fictitious masses M bounding
     each node's stiffness (stable for a unit step), the velocities zeroed at each peak of kinetic energy."""
@@ -443,9 +609,10 @@ def _nested_shooting(masses, rest_lengths, stiffness, toe, gravity, span, rise, 
     return horizontal_for(v0), v0
 
 
-def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None):
+def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None, quick=False):
     """Exact discrete elastic chain between two anchors, each element on its loading curve (``toe``: ε_t of
-    the memory law, 0 linear); returns interior positions (m, 2)."""
+    the memory law, 0 linear); returns interior positions (m, 2). ``quick``: one try of the root finder, no
+    slow fallback (a straight line if it fails: for guesses Newton's method refines anyway)."""
     start, end = np.asarray(start, float), np.asarray(end, float)
     toe = np.zeros(rest_lengths.size) if toe is None else np.asarray(toe, float)
     sign = 1.0 if end[0] >= start[0] else -1.0  # solve with the span running towards +x
@@ -480,10 +647,11 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None):
                                    z[1] * scale, toe)
             return (points[-1] - local_end) / chord
 
-        for factor in (1.0, 0.7, 1.4, 0.5, 2.0):
+        for factor in (1.0,) if quick else (1.0, 0.7, 1.4, 0.5, 2.0):
             guess = [factor * h_guess / scale, v_guess / scale]
             with np.errstate(all="ignore"):
-                root = scipy.optimize.root(residual, guess, method="hybr", tol=1e-14)
+                root = scipy.optimize.root(residual, guess, method="hybr", tol=1e-14,
+                                           options={"maxfev": 100 if quick else 600})
             if root.x[0] > 0 and np.all(np.isfinite(root.fun)) and np.max(np.abs(root.fun)) < 1e-11:
                 x = (root.x[0] * scale, root.x[1] * scale)
                 break
@@ -492,6 +660,8 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None):
         hangs = _vertical_hangs(start, end, masses, rest_lengths, stiffness, toe, gravity)
         if hangs is not None:
             return hangs
+    if x is None and quick:
+        return _straight(start, end, rest_lengths)
     if x is None:
         try:
             x = _nested_shooting(masses, rest_lengths, stiffness, toe, gravity, span, rise, weight)
@@ -505,6 +675,54 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None):
     interior[:, 0] = start[0] + sign * interior[:, 0]
     interior[:, 1] += start[1]
     return interior
+
+
+def _to_the_mouth(start, mouth, masses, rest_lengths, stiffness, toe, gravity, hold):
+    """The free line from an anchor to the node held back towards the container mouth with the constant force
+    ``hold``: shooting on the direction φ of that force, (H, V) = hold·(cos φ, sin φ) at the last node, until the
+    last node sees the mouth in that direction (a sign change of the cross product, scanned then bracketed).
+    Without hold-back the line hangs straight down; with no such φ, laid along the line to the mouth."""
+    start, mouth = np.asarray(start, float), np.asarray(mouth, float)
+    n_seg = rest_lengths.size
+    weight = gravity * float(masses.sum())
+    if hold <= 0.0 or gravity == 0.0:
+        carried = gravity * np.cumsum(masses[::-1])[::-1]
+        seg = rest_lengths * (1.0 + loading_strain(carried, stiffness, toe))
+        return np.column_stack((np.full(n_seg, start[0]), start[1] - np.cumsum(seg)))
+    sign = 1.0 if mouth[0] >= start[0] else -1.0
+    local_mouth = np.array([sign * (mouth[0] - start[0]), mouth[1] - start[1]])
+    origin = np.zeros(2)
+
+    def walk(phi):
+        h, v_end = hold * math.cos(phi), hold * math.sin(phi)
+        points, _ = shoot_span(origin, masses, rest_lengths, stiffness, gravity, h, v_end - weight, toe)
+        return points[-1]
+
+    def miss(phi):
+        gap = local_mouth - walk(phi)
+        return math.cos(phi) * gap[1] - math.sin(phi) * gap[0]
+
+    def facing(phi):
+        gap = local_mouth - walk(phi)
+        return math.cos(phi) * gap[0] + math.sin(phi) * gap[1] > 0.0
+
+    grid = np.linspace(-0.5 * math.pi + 1e-9, 0.5 * math.pi - 1e-9, 97)
+    values = [miss(phi) for phi in grid]
+    for lo, hi, f_lo, f_hi in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+        if f_lo * f_hi <= 0.0:
+            phi = scipy.optimize.brentq(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
+            if facing(phi):
+                h, v_end = hold * math.cos(phi), hold * math.sin(phi)
+                points, _ = shoot_span(origin, masses, rest_lengths, stiffness, gravity, h, v_end - weight, toe)
+                interior = points[1:].copy()
+                interior[:, 0] = start[0] + sign * interior[:, 0]
+                interior[:, 1] += start[1]
+                return interior
+    chord = mouth - start
+    distance = float(np.hypot(*chord))
+    direction = chord / distance if distance > 0 else np.array([0.0, -1.0])
+    lengths = rest_lengths * (1.0 + loading_strain(hold + weight, stiffness, toe))
+    return start + np.outer(np.cumsum(lengths), direction)
 
 
 def _vertical_hangs(start, end, masses, rest_lengths, stiffness, toe, gravity):
@@ -580,6 +798,54 @@ def _on_the_ground(start, end, masses, rest_lengths, stiffness, toe, gravity, gr
     return interior
 
 
+def _touching_down(start, end, masses, rest_lengths, stiffness, toe, gravity, ground):
+    """A span too short to hang straight down to the ground from its anchors but long enough to lie on it:
+    the line along a trapezoid, down from each anchor at one slope to the ground, straight along it between
+    (taut: friction is zero at rest, so the horizontal tension runs through); each hanging part then solved as
+    a span between its anchor and its touchdown node. None where no such trapezoid fits the line."""
+    sink = -gravity / ground
+    drop_a, drop_b = max(start[1], 0.0), max(end[1], 0.0)
+    width = abs(end[0] - start[0])
+    total = float(rest_lengths.sum())
+    drop = drop_a + drop_b
+    if width <= 0.0 or drop <= 0.0 or total >= drop + width:
+        return None
+    path = lambda theta: drop / math.sin(theta) + width - drop / math.tan(theta) - total  # noqa: E731
+    lowest = math.atan2(drop, width)  # the line along the ground shrunk to a point
+    if path(lowest) >= 0.0:
+        return None
+    theta = scipy.optimize.brentq(path, lowest, 0.5 * math.pi, xtol=1e-14)
+    direction = 1.0 if end[0] >= start[0] else -1.0
+    p1 = np.array([start[0] + direction * drop_a / math.tan(theta), 0.0])
+    p2 = np.array([end[0] - direction * drop_b / math.tan(theta), 0.0])
+    corners = np.array([start, p1, p2, end])
+    legs = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(corners, axis=0).T))))
+    s = np.cumsum(rest_lengths)[:-1] * (legs[-1] / total)
+    points = np.column_stack([np.interp(s, legs, corners[:, k]) for k in (0, 1)])
+    on_ground = (s >= legs[1]) & (s <= legs[2])
+    if not np.any(on_ground):
+        return None
+    points[on_ground, 1] = sink
+    first, last = np.flatnonzero(on_ground)[[0, -1]]
+    if first > 0:
+        points[:first] = solve_span(start, points[first], masses[:first], rest_lengths[: first + 1],
+                                    stiffness[: first + 1], gravity, toe[: first + 1], quick=True)
+    m = points.shape[0]
+    if last < m - 1:
+        points[last + 1 :] = solve_span(points[last], end, masses[last + 1 :], rest_lengths[last + 1 :],
+                                        stiffness[last + 1 :], gravity, toe[last + 1 :], quick=True)
+    return points
+
+
+def _span_energy(chain: _Chain, x, a, b):
+    """The potential energy of the span between anchors a and b (its elements, its nodes' weight and ground)."""
+    p = x[a : b + 1]
+    part = _Chain(chain.mass[a : b + 1], chain.rest[a:b], chain.ea[a:b], chain.toe[a:b], chain.pull[a:b],
+                  ~chain.free[a : b + 1], chain.gravity, chain.ground)
+    elastic, ground = part.energy_terms(p)
+    return float(np.sum(elastic) + np.sum(ground) + chain.gravity * part.m_free @ p[part.free_nodes, 1])
+
+
 def _first_guess(chain: _Chain, x, rest, ea, toe, gravity):
     anchors = np.flatnonzero(~chain.free)
     for a, b in zip(anchors[:-1], anchors[1:]):
@@ -588,23 +854,22 @@ def _first_guess(chain: _Chain, x, rest, ea, toe, gravity):
         span = slice(a, b)
         masses = chain.mass[a + 1 : b]
         pulls = np.flatnonzero(chain.is_pull[span])
-        if pulls.size:  # towards the container mouth: laid along the line to it (Newton finds the sag)
-            target = x[b]
-            start = x[a]
-            chord = target - start
-            distance = float(np.hypot(*chord))
+        if pulls.size:  # the line to the container mouth, held back at its end
             hold = float(chain.pull[a + pulls[0]])
-            lengths = rest[a : b - 1] * (1.0 + loading_strain(hold + gravity * masses.sum(), ea[a : b - 1], toe[a : b - 1]))
-            if hold > 0 and distance > 0:
-                direction = chord / distance
-            else:
-                direction = np.array([0.0, -1.0])
-            x[a + 1 : b] = start + np.outer(np.cumsum(lengths), direction)
+            x[a + 1 : b] = _to_the_mouth(x[a], x[b], masses, rest[a : b - 1], ea[a : b - 1], toe[a : b - 1],
+                                         gravity, hold)
             continue
         x[a + 1 : b] = solve_span(x[a], x[b], masses, rest[span], ea[span], gravity, toe[span])
         if chain.ground > 0 and np.any(x[a + 1 : b, 1] < 0.0):
+            hanging = x[a + 1 : b].copy()
             x[a + 1 : b] = _on_the_ground(x[a], x[b], masses, rest[span], ea[span], toe[span], gravity, chain.ground,
-                                          x[a + 1 : b])
+                                          hanging)
+            lying = _touching_down(x[a], x[b], masses, rest[span], ea[span], toe[span], gravity, chain.ground)
+            if lying is not None:  # the better of the two guesses: the lower energy (the problem is convex)
+                other = x.copy()
+                other[a + 1 : b] = lying
+                if _span_energy(chain, other, a, b) < _span_energy(chain, x, a, b):
+                    x[a + 1 : b] = lying
     return x
 
 
@@ -660,17 +925,13 @@ def _continuation(chain: _Chain, hanging, tol_acc, levels=12, budget=1500):
 # --- the draped state -------------------------------------------------------------------------------------------
 
 
-def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0, *,
-                       law_id=None, law_params=None, hold_back=None, strap=None, element_names=None,
-                       tol_acceleration=1e-9):
-    """Static equilibrium of a chain whose ``anchored`` nodes are given, under the kernel's forces at t = 0.
+STAGES = ("newton", "toe continuation", "dynamic relaxation", "ground continuation")
 
-    ``law_id``, ``law_params``: each element's tension law (rtns.physics.tension; default linear).
-    ``hold_back``: per element, NaN, or the constant force with which the element holds its first node back
-    towards its second (the payout through the container mouth; the second node is anchored).
-    ``strap``: (tail position, rest length, stiffness): node 0 is free, hanging from the anchored tail on a
-    tension-only strap. ``ground``: ω_g² of the ground's penalty support below y = 0 (0: no ground).
-    ``tol_N``: also stop once no free node is left with a force above it. ``element_names``: for messages."""
+
+def _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id, law_params, hold_back,
+             strap, wind=None):
+    """The augmented chain (with a strap, the tail is node 0 and the strap element 0) and its start positions;
+    returns (chain, positions, offset of the caller's node 0)."""
     position = np.asarray(position, float).copy()
     masses = np.asarray(masses, float)
     rest_lengths = np.asarray(rest_lengths, float)
@@ -688,40 +949,100 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
         toe = np.concatenate(([0.0], toe))
         pull = np.concatenate(([np.nan], pull))
         anchored = np.concatenate(([True], anchored))
-    offset = 0 if strap is None else 1
-    anchors = np.flatnonzero(anchored)
+    chain = _Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, ground)
+    if wind is not None:
+        half_rho, speed, reference_height, exponent, normal, tangential, area = wind
+        pad = 0 if strap is None else 1  # the strap has no drag, nor the tail
+        if half_rho > 0 and speed != 0:
+            chain.wind = _Wind(float(half_rho), float(speed), float(reference_height), float(exponent),
+                               np.concatenate((np.zeros(pad), np.asarray(normal, float))),
+                               np.concatenate((np.zeros(pad), np.asarray(tangential, float))),
+                               np.concatenate((np.zeros(pad), np.asarray(area, float))))
+            chain.wind_scale = 1.0
+    return chain, position, int(strap is not None)
+
+
+def draped_forces(position, masses, rest_lengths, stiffness, gravity, anchored, ground=0.0, *, law_id=None,
+                  law_params=None, hold_back=None, strap=None, wind=None):
+    """The net force (N) on every node at ``position`` under the forces :func:`solve_draped_state` balances
+    (arguments as there); zero on anchored nodes."""
+    chain, x, offset = _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id,
+                                law_params, hold_back, strap, wind)
+    return chain.forces(x)[offset:]
+
+
+def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0, *,
+                       law_id=None, law_params=None, hold_back=None, strap=None, wind=None, element_names=None,
+                       tol_acceleration=1e-9, stages=None):
+    """Static equilibrium of a chain whose ``anchored`` nodes are given, under the kernel's forces at t = 0.
+
+    ``law_id``, ``law_params``: each element's tension law (rtns.physics.tension; default linear).
+    ``hold_back``: per element, NaN, or the constant force with which the element holds its first node back
+    towards its second (the payout through the container mouth; the second node is anchored).
+    ``strap``: (tail position, rest length, stiffness): node 0 is free, hanging from the anchored tail on a
+    tension-only strap. ``ground``: ω_g² of the ground's penalty support below y = 0 (0: no ground).
+    ``wind``: (½ρ, wind speed, reference height, profile exponent, C_n·w and C_t·w per element, C_d·A per
+    node): the drag of the still line in the wind, balanced after the still-air equilibrium.
+    ``tol_acceleration``: the largest acceleration (m/s²) left on a free node (or what rounding leaves);
+    ``tol_N``: also stop once no free node is left with a force above it. ``element_names``: for messages.
+    ``stages``: the methods tried in turn until one converges (default :data:`STAGES`): Newton's method from
+    the span-by-span guess; continuation in a toe smoothing the laws' kink; dynamic relaxation, then Newton;
+    continuation in the ground's level (only with a ground)."""
+    chain, position, offset = _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id,
+                                       law_params, hold_back, strap, wind)
+    windy = chain.wind is not None
+    chain.wind_scale = 0.0  # still air first: the forces derive from a convex potential
+    anchors = np.flatnonzero(~chain.free)
     if anchors.size < 2 or anchors[0] != 0 or anchors[-1] != position.shape[0] - 1:
         raise StaticsError("the draped state needs both end nodes of the chain anchored")
-    if np.any(~anchored & (masses <= 0)):
-        bad = int(np.flatnonzero(~anchored & (masses <= 0))[0]) - offset
+    if np.any(chain.free & (chain.mass <= 0)):
+        bad = int(np.flatnonzero(chain.free & (chain.mass <= 0))[0]) - offset
         raise StaticsError(f"node {bad} is free but has no mass: it has no equilibrium")
-    chain = _Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, ground)
     tol = float(tol_acceleration)
-    guess = _first_guess(chain, position.copy(), rest_lengths, stiffness, toe, gravity)
+    guess = _first_guess(chain, position.copy(), chain.rest, chain.ea, chain.toe, chain.gravity)
     iterations = 0
-    outcome = _newton(chain, guess, tol, max_iterations=200, tol_force=tol_N)
-    iterations += outcome.iterations
-    method = "newton"
-    if not outcome.converged and _into_the_mouth(chain, outcome.x) is None:
-        eased = _smoothed(chain, guess, tol)
-        if eased is not None:
-            iterations += eased.iterations
-            outcome, method = eased, "continuation (toe)"
-    if not outcome.converged and _into_the_mouth(chain, outcome.x) is None:
-        relaxed = _relax(chain, outcome.x)
-        outcome = _newton(chain, relaxed, tol, tol_force=tol_N)
-        iterations += outcome.iterations
-        method = "dynamic relaxation"
-    if not outcome.converged and chain.ground > 0 and _into_the_mouth(chain, outcome.x) is None:
-        hanging = _first_guess(_Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, 0.0),
-                               position.copy(), rest_lengths, stiffness, toe, gravity)
-        stepped = _continuation(chain, hanging, tol)
-        if stepped is not None:
-            outcome = stepped
-            iterations += stepped.iterations
-            method = "continuation (ground)"
-    if not outcome.converged:
+    outcome = _Outcome(guess, False, 0, float(chain.accelerations(guess).max(initial=0.0)))
+    method = None
+    for stage in STAGES if stages is None else stages:
+        if stage == "newton":
+            found = _newton(chain, guess, tol, max_iterations=200, tol_force=tol_N)
+        elif stage == "toe continuation":
+            found = _smoothed(chain, guess, tol)
+        elif stage == "dynamic relaxation":
+            relaxed = _relax(chain, outcome.x)
+            found = _newton(chain, relaxed, tol, tol_force=tol_N)
+        elif stage == "ground continuation":
+            if chain.ground <= 0:
+                continue
+            free_hanging = copy.copy(chain)
+            free_hanging.ground = 0.0
+            hanging = _first_guess(free_hanging, position.copy(), chain.rest, chain.ea, chain.toe, chain.gravity)
+            found = _continuation(chain, hanging, tol)
+        else:
+            raise ValueError(f"unknown stage {stage!r}; stages: {', '.join(STAGES)}")
+        if found is None:
+            continue
+        iterations += found.iterations
+        outcome = found
+        if outcome.converged:
+            method = stage
+            break
+        if _into_the_mouth(chain, outcome.x) is not None:
+            break
+    if method is None:
         raise StaticsError(_failure(chain, outcome, offset, element_names))
+    if windy:
+        # best effort: friction is zero at rest, so a wind that blows on line lying slack on the ground has it
+        # slide until straight, which may have no equilibrium near the still-air one; then the still-air state
+        # is kept and the residual reported is the wind's drag left on it
+        still = outcome.x
+        blown = _in_the_wind(chain, still, tol)
+        iterations += blown.iterations
+        chain.wind_scale = 1.0
+        if blown.converged:
+            outcome, method = blown, method + " + wind"
+        else:
+            outcome, method = _Outcome(still, False, iterations, 0.0), method + " (the wind's drag left unbalanced)"
     solved = outcome.x
     force = chain.free_forces(solved)
     _, _, _, _, tension, _, _ = chain.elements(solved)
