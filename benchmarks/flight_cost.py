@@ -3,8 +3,11 @@
 Prints measured figures (not a test):
   - wall time of one flight with --paper-numerics (RK4, dt = 1e-6 s) and with the default, and their ratio;
   - cost per node per step;
-  - key results of each run against a reference at a quarter of the default step (accuracy of each);
-  - wall time and cost per node per step at three segment lengths.
+  - key results of each run against a reference at a quarter of the default step (accuracy of each), and the
+    observed order of the time integration from the default, dt/2 and dt/4 (p = log2 of the ratio of successive
+    changes of the flight time and of the range);
+  - the mesh series of the convergence study (every segment halved, twice: rtns.analysis.convergence.halved):
+    nodes, step, wall time and its ratio to the default mesh.
 
 Usage: python benchmarks/flight_cost.py [--preset NAME ...] [--skip-paper]   (default: both shipped presets)
 """
@@ -12,14 +15,16 @@ Usage: python benchmarks/flight_cost.py [--preset NAME ...] [--skip-paper]   (de
 from __future__ import annotations
 
 import argparse
+import math
 
 import rtns
+from rtns.analysis.convergence import halved
 
 KEYS = ("flight_time_s", "range_m", "apex_m", "first_bar_release_s", "max_speed_mps")
 
 
-def run(preset: str, overrides: list[str]):
-    result = rtns.simulate(rtns.load_config(preset=preset, overrides=overrides))
+def run(preset: str, overrides: list[str], config=None):
+    result = rtns.simulate(config or rtns.load_config(preset=preset, overrides=overrides))
     s = result.summary()
     s["cost_ns_per_node_step"] = 1e9 * s["wall_time_s"] / (s["steps"] * s["nodes"])
     return s
@@ -49,19 +54,30 @@ def main() -> None:
 
 def benchmark(preset: str, skip_paper: bool) -> None:
     default = run(preset, [])
+    half = run(preset, [f"numerics.dt_s={default['dt_s'] / 2!r}"])
     reference = run(preset, [f"numerics.dt_s={default['dt_s'] / 4!r}"])
     print(f"== preset {preset}")
     describe("default (stable-step rule)", default, reference)
+    describe("dt/2", half, reference)
     describe("reference (dt/4)", reference)
+    for key in ("flight_time_s", "range_m"):
+        if None in (default.get(key), half.get(key), reference.get(key)):
+            continue
+        first, second = abs(default[key] - half[key]), abs(half[key] - reference[key])
+        order = math.log2(first / second) if first > 0 and second > 0 else float("nan")
+        print(f"observed order in dt from {key}: {order:.2f} (changes {first:.3g}, {second:.3g})")
     if not skip_paper:
         paper = run(preset, ["numerics.dt_s=1e-6"])
         describe("paper numerics (RK4, dt = 1e-6 s)", paper, reference)
-        print(f"wall-time ratio paper / default: {paper['wall_time_s'] / default['wall_time_s']:.1f}")
-    print("mesh growth (default step rule; sections with their own segment length keep it):")
-    for ds in (0.25, 0.125, 0.0625):
-        s = run(preset, [f"mesh.segment_length_m={ds}"])
-        print(f"    ds {ds:6.4f} m: {s['nodes']:4d} nodes, dt {s['dt_s']:.3g} s, wall {s['wall_time_s']:7.3f} s, "
-              f"{s['cost_ns_per_node_step']:.1f} ns per node per step")
+        print(f"wall-time ratio paper / default at the same mesh: {paper['wall_time_s'] / default['wall_time_s']:.1f}")
+    print("mesh series (every segment halved, twice; default step rule):")
+    config = rtns.load_config(preset=preset)
+    for label in ("default", "half", "quarter"):
+        s = default if label == "default" else run(preset, [], config)
+        print(f"    {label:<8} {s['nodes']:4d} nodes, dt {s['dt_s']:.3g} s, wall {s['wall_time_s']:7.3f} s "
+              f"({s['wall_time_s'] / default['wall_time_s']:5.1f} x default), "
+              f"{s['cost_ns_per_node_step']:.1f} ns per node per step, flight time {s['flight_time_s']}")
+        config = halved(config)
 
 
 if __name__ == "__main__":

@@ -9,10 +9,11 @@ length (default 3, 4 and 6 m; the preset's own length is the preset as shipped, 
   - the spans (max − min over the ensemble) of flight time, apex and range against the six flight tests' spans,
     and the ensemble means;
   - the nominal flight's change under dt/2 (flight time in ms, range and apex in %) and with every segment
-    length halved (the configuration of rtns.analysis.convergence.variants, "segment/2");
+    length halved (rtns.analysis.convergence.halved);
   - the wall time of the variant's runs (summed over them; with --workers > 1 they overlap).
-A variant PASSES when every flight (ensemble, nominal, dt/2, halved mesh) landed before --t-end without an error
-and each of the three spans is within the tests' span. The dt/2 and mesh changes are reported, not judged.
+A variant PASSES when every flight (ensemble, nominal, dt/2, halved mesh) landed before --t-end without an error,
+each of the three spans is within the tests' span, and dt/2 and the halved mesh change the nominal flight within
+the convergence study's tolerances (rtns.analysis.convergence: 5 ms on times, 0.5 % on range and apex).
 
 Usage: python benchmarks/robust_regime.py [--n 16] [--seed 1] [--preset prototype] [--variants 3,4,6]
                                           [--t-end 6] [--workers 1]
@@ -31,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import rtns
-from rtns.analysis.convergence import variants as refined_variants
+from rtns.analysis.convergence import compare, halved
 from rtns.config.loading import ConfigError
 from rtns.simulate import SimulationError
 
@@ -207,7 +208,7 @@ def main() -> None:
                 continue
             batch.append(load(args.preset, overrides + [f"numerics.dt_s={nominal['dt_s'] / 2!r}"]))
             try:
-                batch.append(refined_variants(config, nominal["dt_s"])["segment/2"])
+                batch.append(halved(config))
             except ConfigError as err:
                 batch.append({"error": f"ConfigError: {err}", "elapsed_s": 0.0})
         flown = run_all(batch, pool)
@@ -236,7 +237,9 @@ def main() -> None:
         within = {key: spans[key] is not None and spans[key] <= spans_ref[key] for key in SPAN_KEYS}
         means = {key: float(np.mean(values[key])) if values[key] else None for key in SPAN_KEYS}
         all_landed = all(landed(s) for s in runs + [nominal])
-        verdicts.append(f"{label}: {'PASS' if all_landed and all(within.values()) else 'FAIL'}")
+        # the convergence study's tolerances: 5 ms on times, 0.5 % on range and apex
+        converged = all_landed and all(c.passed for c in compare(nominal, {"dt/2": half_dt, "segment/2": half_mesh}))
+        verdicts.append(f"{label}: {'PASS' if converged and all(within.values()) else 'FAIL'}")
         dt_change, mesh_change = changes(nominal, half_dt), changes(nominal, half_mesh)
         wall = sum(s.get("elapsed_s", 0.0) for s in runs + [nominal])
         ok = {key: ("yes" if within[key] else "NO") for key in SPAN_KEYS}

@@ -19,14 +19,29 @@ def test_compare_uses_relative_and_time_tolerances():
 
 def test_variants_refine_and_perturb():
     config = rtns.load_config(preset="prototype")
-    named = variants(config, base_dt=4e-5)
-    assert named["dt/2"].numerics.dt_s == pytest.approx(2e-5)
-    refined = named["segment/2"]
-    assert refined.mesh.segment_length_m == pytest.approx(config.mesh.segment_length_m / 2)
-    assert refined.section("wire_rope").segment_length_m == pytest.approx(
-        config.section("wire_rope").segment_length_m / 2
-    )
-    assert named["launcher +1 mm y"].rocket.centroid_y_m == pytest.approx(config.rocket.centroid_y_m + 1e-3)
+    named = variants(config, base_dt=4e-5, refinements=2)
+    assert named["dt/2"][0].numerics.dt_s == pytest.approx(2e-5)
+    for name, factor, reference in (("segment/2", 2, "base"), ("segment/4", 4, "segment/2")):
+        refined, compared_with = named[name]
+        assert compared_with == reference  # each halving against the mesh before it
+        assert refined.mesh.segment_length_m == pytest.approx(config.mesh.segment_length_m / factor)
+        assert refined.section("wire_rope").segment_length_m == pytest.approx(
+            config.section("wire_rope").segment_length_m / factor
+        )
+        assert refined.mesh.bar_grading_levels == config.mesh.bar_grading_levels
+    moved, compared_with = named["launcher +1 mm y"]
+    assert moved.rocket.centroid_y_m == pytest.approx(config.rocket.centroid_y_m + 1e-3)
+    assert compared_with == "base"
+
+
+def test_compare_takes_each_refinement_against_the_mesh_before_it():
+    base = {"flight_time_s": 2.0, "range_m": 40.0, "apex_m": 10.0, "first_bar_release_s": 0.2}
+    half = dict(base, flight_time_s=2.010)  # 10 ms from the base: fails
+    quarter = dict(base, flight_time_s=2.012)  # 2 ms from the half, 12 ms from the base: passes
+    runs = {"segment/2": half, "segment/4": quarter}
+    verdict = {(c.variant, c.key): c.passed for c in compare(base, runs, references={"segment/4": "segment/2"})}
+    assert verdict[("segment/2", "flight_time_s")] is False
+    assert verdict[("segment/4 vs segment/2", "flight_time_s")] is True
 
 
 @pytest.mark.slow
@@ -38,7 +53,7 @@ def test_reduced_prototype_first_bar_release_converges():
     )
     base, runs, comparisons = convergence_study(config, rtns.simulate)
     bar = [c for c in comparisons if c.key == "first_bar_release_s"]
-    assert len(bar) == 4
+    assert len(bar) == 4  # dt/2, segment/2, launcher ±1 mm
     for c in bar:
         assert c.passed, f"{c.variant}: first bar moved {c.change} s"
     assert 0.15 < base["first_bar_release_s"] < 0.25

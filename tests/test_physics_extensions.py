@@ -793,6 +793,25 @@ def prototype_start():
     return cfg, rtns.simulate(cfg)
 
 
+def test_prototype_starts_at_rest_in_the_kernels_equilibrium_and_the_line_breaks_away_once(prototype_start):
+    cfg, result = prototype_start
+    summary = result.summary()
+    # the draped state balances the forces that are integrated: the kernel's own t = 0 accelerations
+    assert summary["initial_acceleration_mps2"] < 1e-6
+    ds = result.dataset
+    # tied to the pile, the line leaving the mouth pulls at most the holding force until it breaks away; then
+    # the payout's hold-back takes over, λ·v² above it, and the first stowed node leaves the pile
+    leaving = int(np.flatnonzero(np.isfinite(ds.release_time.values))[0]) - 1
+    tension = ds.tension.values[:, leaving]
+    hold = cfg.stowage.holding_force_N
+    assert 0.0 <= tension[0] <= hold
+    k = int(np.searchsorted(ds.time.values, float(ds.release_time.values[leaving + 1]))) - 1  # just before
+    speed = math.hypot(ds.node_vx.values[k, leaving], ds.node_vy.values[k, leaving])
+    assert speed > 1.0
+    wire = cfg.section("wire_rope").linear_density_kg_per_m
+    assert tension[k] == pytest.approx(hold + wire * speed**2, rel=0.05)
+
+
 def test_launch_rail_holds_the_pitch_until_the_centroid_has_travelled_its_length(prototype_start):
     cfg, result = prototype_start
     ds = result.dataset

@@ -4,8 +4,9 @@ Each layout is built as ``rtns.simulate`` builds it (``build_system``, ``make_mo
 kernel's own right-hand side (``rtns.core.equations.derivatives``) is evaluated at t = 0: every node the kernel
 moves (kind FREE) must start with an acceleration below 1e-6 m/s². Statics balances the same forces (each
 element's own law on first loading, the bridle's strap, the line leaving the container mouth tied to the pile as
-the kernel starts it (rtns.core.equations.MOUTH_LATCH), the ground), so what is left is the rounding of the positions: ~1e-10 m/s² on the belts, ~1e-7 m/s² on the paper's steel wire rope (one unit in
-the last place of a coordinate times its 4e7 N/m per segment over its 0.13 kg nodes).
+the kernel starts it (rtns.core.equations.MOUTH_LATCH), the ground), so what is left is the rounding of the
+positions: ~1e-10 m/s² on the belts, ~1e-7 m/s² on the paper's steel wire rope (one unit in the last place of a
+coordinate times its 4e7 N/m per segment over its 0.13 kg nodes).
 
 No flights: build_system and one kernel call per case.
 """
@@ -117,8 +118,8 @@ def test_layout_starts_in_the_kernels_equilibrium(preset, overrides):
 
 @pytest.mark.parametrize("preset", list(PRESETS))
 def test_statics_balances_the_kernels_forces_node_by_node(preset):
-    """Away from equilibrium too: statics' force on every free node is the kernel's (law, strap, hold-back,
-    ground), so its equilibrium is the kernel's. The draped state is displaced by up to 2 cm at random."""
+    """Away from equilibrium too: statics' force on every free node is the kernel's (law, strap, the tie to the
+    pile, ground), so its equilibrium is the kernel's. The draped state is displaced by up to 2 cm at random."""
     config = configure(preset, ["sections.retaining_rope.length_m=6.0", "fixing_point.x_m=-4.5"])
     system = build_system(config)
     rng = np.random.default_rng(1)

@@ -52,12 +52,15 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--until-rest", action="store_true", help="go on after landing until the system is still")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     conv = sub.add_parser(
-        "convergence", help="rerun with dt/2, half the segment length and the launcher moved 1 mm; compare"
+        "convergence", help="rerun with dt/2, the segment length halved (--refinements times) and the launcher "
+        "moved 1 mm; compare"
     )
     conv.add_argument("config", nargs="?", help="TOML system description")
     conv.add_argument("--preset", help="a shipped preset instead of a file")
     conv.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="override a field")
     conv.add_argument("--rel-tol", type=float, default=0.005, help="relative tolerance (default 0.5 %%)")
+    conv.add_argument("--refinements", type=int, default=2, choices=range(1, 5), metavar="N",
+                      help="halvings of the segment length, each compared with the mesh before (default 2)")
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
     sub.add_parser("presets", help="list the shipped presets")
     return parser
@@ -119,7 +122,8 @@ def _convergence(args) -> int:
     config = load_config(args.config, preset=args.preset, overrides=args.set)
     try:
         base, runs, comparisons = convergence_study(
-            config, simulate, args.rel_tol, args.time_tol, progress=lambda name: print(f"running {name} ...")
+            config, simulate, args.rel_tol, args.time_tol, progress=lambda name: print(f"running {name} ...", flush=True),
+            refinements=args.refinements,
         )
     except SimulationError as err:
         print(f"rtns: {err}", file=sys.stderr)

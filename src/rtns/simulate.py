@@ -13,7 +13,8 @@ import numpy as np
 
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators
-from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Model
+from rtns.core.equations import MOUTH_LATCH, N_LATCHES, N_POWER, RAIL_LATCH, ROCKET_DOF, Model, derivatives
+from rtns.core.kinds import FREE
 from rtns.core.stepping import align_to_output, highest_rate, stable_step
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
@@ -167,6 +168,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     buffers = _Buffers(chunk // step.sample_every + 2, y.size, system.n_nodes - 1)
     status = np.zeros(4, dtype=np.int64)
     y0 = y.copy()
+    initial_acceleration = _largest_free_acceleration(model, y0, kind, latches)
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
@@ -215,8 +217,23 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
         energy=energy_account(system, y0, y, peak, branch, energy, model.bridle[:2]),
+        initial_acceleration_mps2=initial_acceleration,
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)
+
+
+def _largest_free_acceleration(model: Model, y: np.ndarray, kind: np.ndarray, latches: np.ndarray) -> float:
+    """max |acceleration| of the nodes that move freely, from the kernel's right-hand side at t = 0: how far
+    the initial draped state is from the equilibrium of the model that is integrated."""
+    n = kind.size
+    dy = np.empty_like(y)
+    work = [np.empty((n, 2)) for _ in range(3)]
+    derivatives(model, 0.0, y, kind, np.zeros(n - 1), np.zeros(n - 1), latches, dy, *work, np.empty(n - 1),
+                np.empty(n - 1), np.empty(N_POWER))
+    ndof = y.size // 2
+    acc = dy[ndof + ROCKET_DOF:].reshape(n, 2)
+    free = kind == FREE
+    return float(np.max(np.hypot(acc[free, 0], acc[free, 1]))) if np.any(free) else 0.0
 
 
 class _Buffers:

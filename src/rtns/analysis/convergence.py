@@ -1,5 +1,6 @@
-"""Do a configuration's answers converge? Rerun it with dt/2, with half the segment length, and with the
-launcher moved by 1 mm, and compare the key results with the base run.
+"""Do a configuration's answers converge? Rerun it with dt/2, with the segment length halved (once, or
+repeatedly: default → half → quarter …), and with the launcher moved by 1 mm, and compare the key results:
+each halving against the mesh before it, everything else against the base run.
 
 A result passes when it changes by less than ``rel_tol`` (0.5 %) of its value; times (flight time, first
 bar release) by less than ``time_tol_s`` (5 ms) instead. A result present in one run and missing in the
@@ -45,53 +46,74 @@ class Comparison:
         return self.change is not None and abs(self.change) <= self.tolerance
 
 
-def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3) -> dict[str, SystemConfig]:
-    """The refined and perturbed configurations, named."""
-    data = config.model_dump(mode="json")
-    halves = [f"mesh.segment_length_m={config.mesh.segment_length_m / 2!r}"]
+def halved(config: SystemConfig) -> SystemConfig:
+    """The configuration with every segment length halved (the mesh's and each section's own); the bars'
+    grading keeps its number of halvings, so its finest segments halve too."""
+    items = [f"mesh.segment_length_m={config.mesh.segment_length_m / 2!r}"]
     for i, section in enumerate(config.sections or []):
         if section.segment_length_m is not None:
-            halves.append(f"sections.{i}.segment_length_m={section.segment_length_m / 2!r}")
+            items.append(f"sections.{i}.segment_length_m={section.segment_length_m / 2!r}")
+    return validate(apply_overrides(config.model_dump(mode="json"), items))
+
+
+def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3,
+             refinements: int = 1) -> dict[str, tuple[SystemConfig, str]]:
+    """The refined and perturbed configurations, named, each with the name of the run it is compared with
+    ("base", or the mesh one halving coarser)."""
+    data = config.model_dump(mode="json")
+    out = {"dt/2": (validate(apply_overrides(data, [f"numerics.dt_s={base_dt / 2!r}"])), "base")}
+    mesh, reference = config, "base"
+    for level in range(1, refinements + 1):
+        mesh = halved(mesh)
+        name = f"segment/{2**level}"
+        out[name] = (mesh, reference)
+        reference = name
     rocket = config.rocket
-    changes = {"dt/2": [f"numerics.dt_s={base_dt / 2!r}"], "segment/2": halves}
     if rocket is not None:
-        changes[f"launcher +{shift_m * 1e3:g} mm x"] = [f"rocket.centroid_x_m={rocket.centroid_x_m + shift_m!r}"]
-        changes[f"launcher +{shift_m * 1e3:g} mm y"] = [f"rocket.centroid_y_m={rocket.centroid_y_m + shift_m!r}"]
-    return {name: validate(apply_overrides(data, items)) for name, items in changes.items()}
-
-
-def compare(base: dict[str, Any], runs: dict[str, dict[str, Any]], rel_tol=0.005, time_tol_s=0.005):
-    """Comparisons of every key result of every variant against the base summary."""
-    out = []
-    for name, summary in runs.items():
-        for key in KEY_RESULTS:
-            b, v = base.get(key), summary.get(key)
-            tol = time_tol_s if key in TIME_RESULTS else rel_tol * abs(b) if b is not None else 0.0
-            out.append(Comparison(name, key, b, v, tol))
+        for axis, field in (("x", "centroid_x_m"), ("y", "centroid_y_m")):
+            moved = [f"rocket.{field}={getattr(rocket, field) + shift_m!r}"]
+            out[f"launcher +{shift_m * 1e3:g} mm {axis}"] = (validate(apply_overrides(data, moved)), "base")
     return out
 
 
-def convergence_study(config: SystemConfig, simulate, rel_tol=0.005, time_tol_s=0.005, progress=None):
+def compare(base: dict[str, Any], runs: dict[str, dict[str, Any]], rel_tol=0.005, time_tol_s=0.005,
+            references: dict[str, str] | None = None):
+    """Comparisons of every key result of every variant against its reference run's summary (``references``:
+    variant → run name; by default, and for "base", the base summary)."""
+    out = []
+    for name, summary in runs.items():
+        ref = (references or {}).get(name, "base")
+        reference = base if ref == "base" else runs[ref]
+        for key in KEY_RESULTS:
+            b, v = reference.get(key), summary.get(key)
+            tol = time_tol_s if key in TIME_RESULTS else rel_tol * abs(b) if b is not None else 0.0
+            out.append(Comparison(name if ref == "base" else f"{name} vs {ref}", key, b, v, tol))
+    return out
+
+
+def convergence_study(config: SystemConfig, simulate, rel_tol=0.005, time_tol_s=0.005, progress=None,
+                      refinements: int = 1):
     """Run the base and every variant with ``simulate(config) -> Result``; returns (base summary, runs,
     comparisons)."""
     base = simulate(config).summary()
-    runs = {}
-    for name, variant in variants(config, base["dt_s"]).items():
+    runs, references = {}, {}
+    for name, (variant, reference) in variants(config, base["dt_s"], refinements=refinements).items():
         if progress is not None:
             progress(name)
         runs[name] = simulate(variant).summary()
-    return base, runs, compare(base, runs, rel_tol, time_tol_s)
+        references[name] = reference
+    return base, runs, compare(base, runs, rel_tol, time_tol_s, references)
 
 
 def report(base: dict[str, Any], runs: dict[str, dict[str, Any]], comparisons: list[Comparison]) -> str:
     lines = [f"base: dt {base['dt_s']:.3g} s, {base['nodes']} nodes, wall {base['wall_time_s']:.2f} s"]
     for name, s in runs.items():
         lines.append(f"{name}: dt {s['dt_s']:.3g} s, {s['nodes']} nodes, wall {s['wall_time_s']:.2f} s")
-    lines.append(f"{'variant':<20} {'result':<22} {'base':>10} {'variant':>10} {'change':>10} {'%':>8} {'tol':>9}  ok")
+    lines.append(f"{'variant':<26} {'result':<22} {'base':>10} {'variant':>10} {'change':>10} {'%':>8} {'tol':>9}  ok")
     for c in comparisons:
         fmt = (lambda v: f"{v:10.5g}" if v is not None else f"{'none':>10}")
         rel = f"{100 * c.relative:8.3f}" if c.relative is not None else f"{'':>8}"
         change = f"{c.change:+10.4g}" if c.change is not None else f"{'':>10}"
-        lines.append(f"{c.variant:<20} {c.key:<22} {fmt(c.base)} {fmt(c.value)} {change} {rel} {c.tolerance:9.3g}  "
+        lines.append(f"{c.variant:<26} {c.key:<22} {fmt(c.base)} {fmt(c.value)} {change} {rel} {c.tolerance:9.3g}  "
                      f"{'yes' if c.passed else 'NO'}")
     return "\n".join(lines)

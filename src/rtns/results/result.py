@@ -33,6 +33,7 @@ class RunInfo:
     track: dict[str, float]  # running extremes and event times from the kernel
     release_time_s: np.ndarray  # (n,) NaN where a node was never released
     energy: dict[str, float]  # the energy account (rtns.results.energy)
+    initial_acceleration_mps2: float  # largest |acceleration| of a free node at t = 0, from the kernel itself
 
 
 def _finite(value: float | None) -> float | None:
@@ -108,6 +109,7 @@ class Result:
             "nodes": self.system.n_nodes,
             "elements": self.system.n_nodes - 1,
             "statics_residual_N": self.system.statics_residual_N,
+            "initial_acceleration_mps2": info.initial_acceleration_mps2,
             "wall_time_s": info.wall_time_s,
         }
 

@@ -125,17 +125,17 @@ def build_system(config: SystemConfig) -> System:
 
 def statics_forces(config: SystemConfig, system: System, position: np.ndarray | None = None) -> np.ndarray:
     """The net force (N) on every node under the forces the draped state balances — the kernel's at t = 0, at
-    rest: each element's law on first loading, the bridle's strap, the payout's hold-back, weight and ground —
-    at ``position`` (default: the system's initial positions); zero on the nodes the kernel does not move.
-    Its largest magnitude at the draped state is ``statics_residual_N``."""
+    rest: each element's law on first loading (the element leaving the container mouth tied to the pile), the
+    bridle's strap, weight, ground and the wind's drag on the still line — at ``position`` (default: the
+    system's initial positions); zero on the nodes the kernel does not move. Its largest magnitude at the
+    draped state is ``statics_residual_N``."""
     drag = (system.drag_normal_width, system.drag_tangential_width, system.node_drag_area)
     problem = _statics_problem(config, system.node_kind, system.law_id, system.law_params, system.rocket, drag)
     return draped_forces(
         system.node_position if position is None else position, system.node_mass,
         _tied_rest_length(system.node_kind, system.rest_length, system.mouth_tie_length),
         system.axial_stiffness, system.gravity, problem["anchored"], ground_stiffness_per_mass(config),
-        law_id=problem["law_id"], law_params=problem["law_params"], hold_back=problem["hold_back"],
-        strap=problem["strap"], wind=problem["wind"],
+        law_id=problem["law_id"], law_params=problem["law_params"], strap=problem["strap"], wind=problem["wind"],
     )
 
 
@@ -153,8 +153,7 @@ def _statics_problem(config: SystemConfig, kind, law_id, law_params, rocket: Roc
     env = config.environment
     wind = (0.5 * env.air_density_kg_m3, env.wind_speed_mps, env.wind_reference_height_m, env.wind_profile_exponent,
             *drag)
-    return dict(anchored=kind != kinds.FREE, law_id=law_id, law_params=law_params, hold_back=None,
-                strap=strap, wind=wind)
+    return dict(anchored=kind != kinds.FREE, law_id=law_id, law_params=law_params, strap=strap, wind=wind)
 
 
 def _tied_rest_length(kind: np.ndarray, rest_length: np.ndarray, tie: float) -> np.ndarray:
@@ -170,14 +169,13 @@ def _draped_state(config: SystemConfig, parts: dict, rocket: RocketBody | None):
     problem = _statics_problem(config, parts["node_kind"], parts["law_id"], parts["law_params"], rocket, drag)
     names = np.array(parts["element_section"])
     rest = _tied_rest_length(parts["node_kind"], parts["rest_length"], parts["mouth_tie_length"])
-    _check_spans(parts["position"], problem["anchored"], rest, names,
-                 hold_back=problem["hold_back"], strap=problem["strap"])
+    _check_spans(parts["position"], problem["anchored"], rest, names, strap=problem["strap"])
     try:
         solution = solve_draped_state(
             parts["position"], parts["node_mass"], rest, parts["axial_stiffness"],
             config.environment.gravity_mps2, problem["anchored"], ground=ground_stiffness_per_mass(config),
-            law_id=problem["law_id"], law_params=problem["law_params"], hold_back=problem["hold_back"],
-            strap=problem["strap"], wind=problem["wind"], element_names=names,
+            law_id=problem["law_id"], law_params=problem["law_params"], strap=problem["strap"],
+            wind=problem["wind"], element_names=names,
         )
     except StaticsError as err:
         raise ConfigError(f"initial draped state (eq. 43): {err}") from None
@@ -422,13 +420,11 @@ def _stowed_nodes(config: SystemConfig, tail: np.ndarray, strap: float, rest_len
     return inside, out - along[inside[0] - 1]
 
 
-def _check_spans(position, anchored, rest_length, element_section, max_strain=0.02, *, hold_back=None,
-                 strap=None):
+def _check_spans(position, anchored, rest_length, element_section, max_strain=0.02, *, strap=None):
     """A span whose anchors lie farther apart than its line can stretch is an impossible layout.
 
-    A span that ends in the payout (``hold_back``: the element to the container mouth pulls with a constant
-    force, whatever its length) can reach any distance; with a ``strap`` (tail, length, stiffness) the first
-    span starts at the tail and its line includes the strap."""
+    With a ``strap`` (tail, length, stiffness) the first span starts at the tail and its line includes the
+    strap; a span to the container mouth ends in the element tied to the pile (``rest_length`` the tied one)."""
     anchors = np.flatnonzero(anchored)
     points = np.asarray(position, float)
     lengths = np.asarray(rest_length, float)
@@ -436,8 +432,6 @@ def _check_spans(position, anchored, rest_length, element_section, max_strain=0.
         anchors = np.concatenate(([-1], anchors))
     for a, b in zip(anchors[:-1], anchors[1:]):
         first = max(a, 0)
-        if hold_back is not None and np.any(np.isfinite(hold_back[first:b])):
-            continue
         start = np.asarray(strap[0], float) if a < 0 else points[a]
         chord = float(np.hypot(*(points[b] - start)))
         length = float(lengths[first:b].sum()) + (strap[1] if a < 0 else 0.0)

@@ -9,25 +9,27 @@ t = 0 (its kernel is not imported here; ``tests/test_statics_layouts.py`` checks
   T = EA·ε²/(2ε_t) below the toe strain ε_t and EA·(ε − ε_t/2) beyond (rtns.physics.tension.backbone);
   tension only;
 * a bridle: node 0 is free, hanging from the rocket's tail on a tension-only strap, T = k·(l − l_s);
-* the payout: the element from the last free node to the first stowed one does not stretch, it holds the free
-  node back towards the container mouth with the constant holding force (the λ·v² term is zero at rest);
+* the container mouth: the line is tied to the pile at t = 0 (rtns.core.equations.MOUTH_LATCH), so the element
+  from the last free node to the first stowed one is an ordinary element under its own law, its rest length
+  the line out of the mouth (``System.mouth_tie_length``, passed in ``rest_lengths``), and the stowed node is
+  an anchor like any other (the kernel caps that element's tension at the pile's holding force; the caller
+  refuses a draped state that pulls more);
 * the ground: a penalty support m·ω_g²·(−y) below y = 0 on every free node; friction is zero at rest, so line
   lying on the ground is either slack or carries the same horizontal tension as the line hanging above it;
 * in a wind, the drag of the still line (rtns.physics.aerodynamics), balanced last (below).
 
 Without the wind these forces derive from a potential that is convex in the node positions (each element's
-energy is convex and non-decreasing in its length, the strap and the ground are convex penalties, the
-hold-back's potential H·|x − mouth| is convex), so every equilibrium is a minimum of the total potential energy,
-and the solver minimises it (:data:`STAGES`, each tried only if the one before fails):
+energy is convex and non-decreasing in its length, the strap and the ground are convex penalties), so every
+equilibrium is a minimum of the total potential energy, and the solver minimises it (:data:`STAGES`, each tried
+only if the one before fails):
 
 1. a first guess span by span between consecutive anchors (the tow point or the tail, the supporting bars on
    their rails, the container mouth, the fixing point): the discrete elastic chain solved exactly by shooting
    on its end tension (H, V0) with each element's own law (where the root finder fails, a narrow span hanging
-   straight down from both anchors with a slack lowest segment, or a nested bracketed search); the line to
-   the container mouth shot on the direction of its hold-back; a span that would hang below the ground hangs
-   straight down from its anchors and lies slack on the ground between if it is long enough, else lies along
-   a trapezoid (down to the ground, taut along it) or has its nodes below y = 0 put on the ground, whichever
-   has the lower energy;
+   straight down from both anchors with a slack lowest segment, or a nested bracketed search); a span that
+   would hang below the ground hangs straight down from its anchors and lies slack on the ground between if it
+   is long enough, else lies along a trapezoid (down to the ground, taut along it) or has its nodes below
+   y = 0 put on the ground, whichever has the lower energy;
 2. Newton's method on the whole chain with the analytic tangent stiffness (the toe's EA·ε/ε_t, zero while
    slack), made globally convergent by a Levenberg–Marquardt damping accepted on the decrease of the
    potential energy;
@@ -69,7 +71,7 @@ class StaticsError(RuntimeError):
 @dataclass(frozen=True)
 class StaticSolution:
     position: np.ndarray  # (n, 2)
-    tension: np.ndarray  # (n - 1,): the kernel's tension at t = 0 (the hold-back's for the payout element)
+    tension: np.ndarray  # (n - 1,): the kernel's tension at t = 0, each element's law on first loading
     residual_N: float  # largest force imbalance on a free node
     newton_iterations: int
     max_acceleration: float = 0.0  # largest |force| / mass of a free node (m/s²)
@@ -144,15 +146,14 @@ def _wind_at(height, speed, reference_height, exponent):
 
 
 class _Chain:
-    """The static problem: nodes (anchored or free), elements (elastic or constant hold-back), weight, ground."""
+    """The static problem: nodes (anchored or free), elastic elements (each on its own loading curve), weight,
+    ground and, last, the wind's drag."""
 
-    def __init__(self, masses, rest, stiffness, toe, pull, anchored, gravity, ground):
+    def __init__(self, masses, rest, stiffness, toe, anchored, gravity, ground):
         self.mass = np.asarray(masses, float)
         self.rest = np.asarray(rest, float)
         self.ea = np.asarray(stiffness, float)
         self.toe = np.asarray(toe, float)
-        self.pull = np.asarray(pull, float)  # NaN: elastic element; else its constant tension
-        self.is_pull = np.isfinite(self.pull)
         self.free = ~np.asarray(anchored, bool)
         self.free_nodes = np.flatnonzero(self.free)
         self.gravity = float(gravity)
@@ -176,8 +177,6 @@ class _Chain:
         ux = np.where(folded, 0.0, dx / safe)
         uy = np.where(folded, 0.0, dy / safe)
         tension, slope = loading_tension(strain, self.ea, self.toe)
-        tension = np.where(self.is_pull, self.pull, tension)
-        slope = np.where(self.is_pull, 0.0, slope)
         tension = np.where(folded, 0.0, tension)
         slope = np.where(folded, 0.0, slope)
         return length, strain, ux, uy, tension, slope, folded
@@ -232,9 +231,8 @@ class _Chain:
 
     def energy_terms(self, x):
         """Each element's, each free node's gravity and ground potential, as arrays (their sum is the total)."""
-        length, strain, _, _, _, _, _ = self.elements(x)
-        elastic = np.where(self.is_pull, np.nan_to_num(self.pull) * length,
-                           loading_energy(strain, self.ea, self.toe, self.rest))
+        _, strain, _, _, _, _, _ = self.elements(x)
+        elastic = loading_energy(strain, self.ea, self.toe, self.rest)
         y = x[self.free_nodes, 1]
         m = self.m_free
         ground = 0.5 * m * self.ground * np.maximum(self.floor - y, 0.0) ** 2 if self.ground > 0 else 0.0 * y
@@ -253,8 +251,7 @@ class _Chain:
         """K = −∂F/∂x over the free nodes' coordinates, in the upper banded form of scipy.linalg.solveh_banded
         (4 rows; free node j has coordinates 2j, 2j+1; consecutive free nodes of the chain are coupled).
 
-        Element: K_e = (T/l)(I − uuᵀ) + (dT/dl)·uuᵀ (dT/dl = 0 while slack and for the hold-back); ground:
-        m·ω_g² on y below it."""
+        Element: K_e = (T/l)(I − uuᵀ) + (dT/dl)·uuᵀ (dT/dl = 0 while slack); ground: m·ω_g² on y below it."""
         length, _, ux, uy, tension, slope, folded = self.elements(x)
         geo = np.where(folded, 0.0, tension / np.where(folded, 1.0, length))
         axial = slope / self.rest
@@ -288,7 +285,7 @@ class _Chain:
         """An upper bound of each free node's stiffness (Gershgorin, every element taut at its full EA)."""
         length, _, _, _, tension, _, folded = self.elements(x)
         geometric = np.where(folded, 0.0, tension / np.maximum(length, 1e-300))
-        k = np.where(self.is_pull, 0.0, self.ea / self.rest) + geometric
+        k = self.ea / self.rest + geometric
         total = np.zeros(self.mass.size)
         total[:-1] += 2.0 * k
         total[1:] += 2.0 * k
@@ -677,54 +674,6 @@ def solve_span(start, end, masses, rest_lengths, stiffness, gravity, toe=None, q
     return interior
 
 
-def _to_the_mouth(start, mouth, masses, rest_lengths, stiffness, toe, gravity, hold):
-    """The free line from an anchor to the node held back towards the container mouth with the constant force
-    ``hold``: shooting on the direction φ of that force, (H, V) = hold·(cos φ, sin φ) at the last node, until the
-    last node sees the mouth in that direction (a sign change of the cross product, scanned then bracketed).
-    Without hold-back the line hangs straight down; with no such φ, laid along the line to the mouth."""
-    start, mouth = np.asarray(start, float), np.asarray(mouth, float)
-    n_seg = rest_lengths.size
-    weight = gravity * float(masses.sum())
-    if hold <= 0.0 or gravity == 0.0:
-        carried = gravity * np.cumsum(masses[::-1])[::-1]
-        seg = rest_lengths * (1.0 + loading_strain(carried, stiffness, toe))
-        return np.column_stack((np.full(n_seg, start[0]), start[1] - np.cumsum(seg)))
-    sign = 1.0 if mouth[0] >= start[0] else -1.0
-    local_mouth = np.array([sign * (mouth[0] - start[0]), mouth[1] - start[1]])
-    origin = np.zeros(2)
-
-    def walk(phi):
-        h, v_end = hold * math.cos(phi), hold * math.sin(phi)
-        points, _ = shoot_span(origin, masses, rest_lengths, stiffness, gravity, h, v_end - weight, toe)
-        return points[-1]
-
-    def miss(phi):
-        gap = local_mouth - walk(phi)
-        return math.cos(phi) * gap[1] - math.sin(phi) * gap[0]
-
-    def facing(phi):
-        gap = local_mouth - walk(phi)
-        return math.cos(phi) * gap[0] + math.sin(phi) * gap[1] > 0.0
-
-    grid = np.linspace(-0.5 * math.pi + 1e-9, 0.5 * math.pi - 1e-9, 97)
-    values = [miss(phi) for phi in grid]
-    for lo, hi, f_lo, f_hi in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
-        if f_lo * f_hi <= 0.0:
-            phi = scipy.optimize.brentq(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
-            if facing(phi):
-                h, v_end = hold * math.cos(phi), hold * math.sin(phi)
-                points, _ = shoot_span(origin, masses, rest_lengths, stiffness, gravity, h, v_end - weight, toe)
-                interior = points[1:].copy()
-                interior[:, 0] = start[0] + sign * interior[:, 0]
-                interior[:, 1] += start[1]
-                return interior
-    chord = mouth - start
-    distance = float(np.hypot(*chord))
-    direction = chord / distance if distance > 0 else np.array([0.0, -1.0])
-    lengths = rest_lengths * (1.0 + loading_strain(hold + weight, stiffness, toe))
-    return start + np.outer(np.cumsum(lengths), direction)
-
-
 def _vertical_hangs(start, end, masses, rest_lengths, stiffness, toe, gravity):
     """Both parts of a span hanging straight down from their anchors (no horizontal tension), joined by one
     slack segment k between their lowest nodes: an equilibrium wherever that segment reaches, so the draped
@@ -840,8 +789,8 @@ def _touching_down(start, end, masses, rest_lengths, stiffness, toe, gravity, gr
 def _span_energy(chain: _Chain, x, a, b):
     """The potential energy of the span between anchors a and b (its elements, its nodes' weight and ground)."""
     p = x[a : b + 1]
-    part = _Chain(chain.mass[a : b + 1], chain.rest[a:b], chain.ea[a:b], chain.toe[a:b], chain.pull[a:b],
-                  ~chain.free[a : b + 1], chain.gravity, chain.ground)
+    part = _Chain(chain.mass[a : b + 1], chain.rest[a:b], chain.ea[a:b], chain.toe[a:b], ~chain.free[a : b + 1],
+                  chain.gravity, chain.ground)
     elastic, ground = part.energy_terms(p)
     return float(np.sum(elastic) + np.sum(ground) + chain.gravity * part.m_free @ p[part.free_nodes, 1])
 
@@ -853,12 +802,6 @@ def _first_guess(chain: _Chain, x, rest, ea, toe, gravity):
             continue
         span = slice(a, b)
         masses = chain.mass[a + 1 : b]
-        pulls = np.flatnonzero(chain.is_pull[span])
-        if pulls.size:  # the line to the container mouth, held back at its end
-            hold = float(chain.pull[a + pulls[0]])
-            x[a + 1 : b] = _to_the_mouth(x[a], x[b], masses, rest[a : b - 1], ea[a : b - 1], toe[a : b - 1],
-                                         gravity, hold)
-            continue
         x[a + 1 : b] = solve_span(x[a], x[b], masses, rest[span], ea[span], gravity, toe[span])
         if chain.ground > 0 and np.any(x[a + 1 : b, 1] < 0.0):
             hanging = x[a + 1 : b].copy()
@@ -874,13 +817,13 @@ def _first_guess(chain: _Chain, x, rest, ea, toe, gravity):
 
 
 def _smoothed(chain: _Chain, x, tol_acc, toes=(1e-3, 1e-4, 1e-5, 1e-6, 1e-7)):
-    """Continuation in the laws' kink at ε = 0: every elastic element given a toe of at least ε_t (a tension
-    rising as ε² from zero, so a smooth problem where slack elements come taut), solved for ε_t falling in
-    decades from the last solution, then with the true laws."""
+    """Continuation in the laws' kink at ε = 0: every element given a toe of at least ε_t (a tension rising as
+    ε² from zero, so a smooth problem where slack elements come taut), solved for ε_t falling in decades from
+    the last solution, then with the true laws."""
     iterations = 0
     for toe in toes:
         eased = copy.copy(chain)
-        eased.toe = np.where(chain.is_pull, chain.toe, np.maximum(chain.toe, toe))
+        eased.toe = np.maximum(chain.toe, toe)
         outcome = _newton(eased, x, max(tol_acc, 1e-6), max_iterations=200)
         iterations += outcome.iterations
         if not outcome.converged:
@@ -928,8 +871,8 @@ def _continuation(chain: _Chain, hanging, tol_acc, levels=12, budget=1500):
 STAGES = ("newton", "toe continuation", "dynamic relaxation", "ground continuation")
 
 
-def _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id, law_params, hold_back,
-             strap, wind=None):
+def _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id, law_params, strap,
+             wind=None):
     """The augmented chain (with a strap, the tail is node 0 and the strap element 0) and its start positions;
     returns (chain, positions, offset of the caller's node 0)."""
     position = np.asarray(position, float).copy()
@@ -939,7 +882,6 @@ def _problem(position, masses, rest_lengths, stiffness, gravity, anchored, groun
     anchored = np.asarray(anchored, bool)
     n = position.shape[0]
     toe = toe_strains(law_id, law_params, n - 1)
-    pull = np.full(n - 1, np.nan) if hold_back is None else np.asarray(hold_back, float)
     if strap is not None:  # the tail is one more anchor, the strap one more (linear) element: k·l_s as EA
         tail, strap_length, strap_stiffness = strap
         position = np.vstack((np.asarray(tail, float), position))
@@ -947,9 +889,8 @@ def _problem(position, masses, rest_lengths, stiffness, gravity, anchored, groun
         rest_lengths = np.concatenate(([strap_length], rest_lengths))
         stiffness = np.concatenate(([strap_stiffness * strap_length], stiffness))
         toe = np.concatenate(([0.0], toe))
-        pull = np.concatenate(([np.nan], pull))
         anchored = np.concatenate(([True], anchored))
-    chain = _Chain(masses, rest_lengths, stiffness, toe, pull, anchored, gravity, ground)
+    chain = _Chain(masses, rest_lengths, stiffness, toe, anchored, gravity, ground)
     if wind is not None:
         half_rho, speed, reference_height, exponent, normal, tangential, area = wind
         pad = 0 if strap is None else 1  # the strap has no drag, nor the tail
@@ -963,22 +904,20 @@ def _problem(position, masses, rest_lengths, stiffness, gravity, anchored, groun
 
 
 def draped_forces(position, masses, rest_lengths, stiffness, gravity, anchored, ground=0.0, *, law_id=None,
-                  law_params=None, hold_back=None, strap=None, wind=None):
+                  law_params=None, strap=None, wind=None):
     """The net force (N) on every node at ``position`` under the forces :func:`solve_draped_state` balances
     (arguments as there); zero on anchored nodes."""
     chain, x, offset = _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id,
-                                law_params, hold_back, strap, wind)
+                                law_params, strap, wind)
     return chain.forces(x)[offset:]
 
 
 def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, anchored, tol_N=None, ground=0.0, *,
-                       law_id=None, law_params=None, hold_back=None, strap=None, wind=None, element_names=None,
+                       law_id=None, law_params=None, strap=None, wind=None, element_names=None,
                        tol_acceleration=1e-9, stages=None):
     """Static equilibrium of a chain whose ``anchored`` nodes are given, under the kernel's forces at t = 0.
 
     ``law_id``, ``law_params``: each element's tension law (rtns.physics.tension; default linear).
-    ``hold_back``: per element, NaN, or the constant force with which the element holds its first node back
-    towards its second (the payout through the container mouth; the second node is anchored).
     ``strap``: (tail position, rest length, stiffness): node 0 is free, hanging from the anchored tail on a
     tension-only strap. ``ground``: ω_g² of the ground's penalty support below y = 0 (0: no ground).
     ``wind``: (½ρ, wind speed, reference height, profile exponent, C_n·w and C_t·w per element, C_d·A per
@@ -989,7 +928,7 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
     the span-by-span guess; continuation in a toe smoothing the laws' kink; dynamic relaxation, then Newton;
     continuation in the ground's level (only with a ground)."""
     chain, position, offset = _problem(position, masses, rest_lengths, stiffness, gravity, anchored, ground, law_id,
-                                       law_params, hold_back, strap, wind)
+                                       law_params, strap, wind)
     windy = chain.wind is not None
     chain.wind_scale = 0.0  # still air first: the forces derive from a convex potential
     anchors = np.flatnonzero(~chain.free)
@@ -1027,8 +966,6 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
         if outcome.converged:
             method = stage
             break
-        if _into_the_mouth(chain, outcome.x) is not None:
-            break
     if method is None:
         raise StaticsError(_failure(chain, outcome, offset, element_names))
     if windy:
@@ -1056,34 +993,12 @@ def solve_draped_state(position, masses, rest_lengths, stiffness, gravity, ancho
     )
 
 
-def _into_the_mouth(chain: _Chain, x):
-    """The payout element whose free node the hold-back has pulled into the mouth (no equilibrium), if any."""
-    for e in np.flatnonzero(chain.is_pull & chain.free[:-1]):
-        if float(np.hypot(*(x[e + 1] - x[e]))) < 1e-3 * chain.rest[e]:
-            return int(e)
-    return None
-
-
 def _failure(chain: _Chain, outcome: _Outcome, offset: int, element_names) -> str:
     def names(first, last):
         if element_names is None:
             return ""
         return " (" + ", ".join(dict.fromkeys(np.asarray(element_names)[max(first, 0) : last])) + ")"
 
-    e = _into_the_mouth(chain, outcome.x)
-    if e is not None:
-        node = e - offset
-        anchor = int(np.flatnonzero(~chain.free[: e + 1])[-1])
-        line = float(chain.rest[anchor:e].sum())
-        reach = float(np.hypot(*(outcome.x[e + 1] - outcome.x[anchor])))
-        start = "the rocket's tail" if anchor < offset else f"node {anchor - offset}"
-        return (
-            f"the hold-back ({chain.pull[e]:.3g} N) pulls node {node}{names(node - 1, node + 1)}, the last one "
-            f"paid out of the container, into its mouth: the free line from {start} to it is {line:.3f} m long "
-            f"(at rest), the mouth {reach:.3f} m away, and the line's own tension cannot hold the node off; "
-            "at the mouth the payout has no direction, so there is no equilibrium: move the mouth and the "
-            "rocket apart, shorten the strap or stow more of the line"
-        )
     acc = chain.accelerations(outcome.x)
     worst = int(chain.free_nodes[np.argmax(acc)])
     anchors = np.flatnonzero(~chain.free)
