@@ -13,7 +13,7 @@ import numpy as np
 
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators
-from rtns.core.equations import MOUTH_LATCH, N_LATCHES, N_POWER, RAIL_LATCH, ROCKET_DOF, Model, derivatives
+from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Model
 from rtns.core.kinds import FREE
 from rtns.core.stepping import align_to_output, highest_rate, stable_step
 from rtns.results.energy import energy_account
@@ -226,12 +226,9 @@ def _largest_free_acceleration(model: Model, y: np.ndarray, kind: np.ndarray, la
     """max |acceleration| of the nodes that move freely, from the kernel's right-hand side at t = 0: how far
     the initial draped state is from the equilibrium of the model that is integrated."""
     n = kind.size
-    dy = np.empty_like(y)
-    work = [np.empty((n, 2)) for _ in range(3)]
-    derivatives(model, 0.0, y, kind, np.zeros(n - 1), np.zeros(n - 1), latches, dy, *work, np.empty(n - 1),
-                np.empty(n - 1), np.empty(N_POWER))
-    ndof = y.size // 2
-    acc = dy[ndof + ROCKET_DOF:].reshape(n, 2)
+    work = integrators.new_work(n, y.size)
+    integrators.evaluate(model, 0.0, y, kind, np.zeros(n - 1), np.zeros(n - 1), latches, work.k1, work, 0)
+    acc = work.k1[y.size // 2 + ROCKET_DOF:].reshape(n, 2)
     free = kind == FREE
     return float(np.max(np.hypot(acc[free, 0], acc[free, 1]))) if np.any(free) else 0.0
 

@@ -1,13 +1,16 @@
-"""Fixed-step time integration with the per-step rules: blow-up checks, the release of held bars, payout of
-stowed nodes, leaving the launch rail, running extremes, landing and rest detection, output sampling and the
-energy integrals. Plain arrays only.
+"""Fixed-step time integration with the per-step rules: blow-up checks, the release of held bars, the line's
+break-away from the container, payout of stowed nodes, leaving the launch rail, running extremes, landing and
+rest detection, output sampling and the energy integrals. Plain arrays only.
 
-Integrators: classical RK4 (the paper's, Section 4) and symplectic (semi-implicit) Euler. The time loop
+One-step schemes, each one function over the same work arrays: classical RK4 (the paper's, Section 4) and
+symplectic (semi-implicit) Euler; after either, the viscoelastic branches (rtns.core.damping). The time loop
 runs in chunks so that the Python side can show progress; every piece of state that must survive between
 chunks lives in the arrays passed in.
 """
 
 from __future__ import annotations
+
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -42,10 +45,10 @@ TRACK_FIELDS = (
     "max_speed", "max_speed_time", "max_vx", "max_vx_time", "max_vy", "max_vy_time",
     "max_tow_tension", "max_tow_tension_time", "apex", "apex_time", "apex_x",
     "retaining_taut_time", "landing_time", "landing_x", "previous_t", "previous_x", "previous_y",
-    "rail_exit_time", "rest_time",
+    "rail_exit_time", "rest_time", "break_away_time",
 )
 (MAX_SPEED, MAX_SPEED_T, MAX_VX, MAX_VX_T, MAX_VY, MAX_VY_T, MAX_TOW, MAX_TOW_T, APEX, APEX_T, APEX_X,
- TAUT_T, LAND_T, LAND_X, PREV_T, PREV_X, PREV_Y, RAIL_T, REST_T) = range(len(TRACK_FIELDS))
+ TAUT_T, LAND_T, LAND_X, PREV_T, PREV_X, PREV_Y, RAIL_T, REST_T, BREAK_T) = range(len(TRACK_FIELDS))
 
 
 def new_track() -> np.ndarray:
@@ -180,13 +183,11 @@ def _track_step(model, t, y, element_tension, tow_elements, retaining, track):
 @njit(cache=True)
 def record_sample(model, t, y, kind, peak, branch, latches, index, out_t, out_y, out_tension):
     """Write the state y(t) and its element tensions into row ``index`` of the output arrays."""
-    n = model.node_mass.size
-    tension = np.empty(n - 1)
-    derivatives(model, t, y, kind, peak, branch, latches, np.empty_like(y), np.empty((n, 2)), np.empty((n, 2)),
-                np.empty((n, 2)), tension, np.empty(n - 1), np.empty(N_POWER))
+    w = new_work(model.node_mass.size, y.size)
+    evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
     out_t[index] = t
     out_y[index, :] = y
-    out_tension[index, :] = tension
+    out_tension[index, :] = w.tension
 
 
 @njit(cache=True)
@@ -212,15 +213,87 @@ def _on_rail_check(model, t, y, latches, track):
 
 
 @njit(cache=True)
-def _break_away(model, kind, tension, latches):
+def _break_away(model, t, kind, tension, latches, track):
     """The line stuck in the container breaks away for good once the element leaving the mouth pulls with the
     holding force; until then that element is an ordinary one tied to the pile, its pull capped there
     (rtns.core.equations.element_forces). Returns True if it did."""
     for e in range(kind.size - 1):
         if kind[e + 1] == STOWED and kind[e] != STOWED and tension[e] >= model.mouth[2]:
             latches[MOUTH_LATCH] = 0
+            track[BREAK_T] = t
             return True
     return False
+
+
+# work arrays of one step, allocated once per call of `advance`
+Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
+                           "stage", "diag", "upper", "lower", "rhs"])
+
+
+@njit(cache=True)
+def new_work(n, size):
+    m = max(n - 1, 0)
+    return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
+                np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
+                np.empty(size), np.empty((n, 2, 2)), np.empty((m, 2, 2)), np.empty((m, 2, 2)), np.empty((n, 2)))
+
+
+@njit(cache=True)
+def evaluate(model, t, y, kind, peak, branch, latches, out, w, stage):
+    """dy/dt at y(t) into ``out``, the node forces, tensions and strains into the work arrays ``w`` and the
+    power terms into row ``stage`` of w.power (rtns.core.equations.derivatives)."""
+    derivatives(model, t, y, kind, peak, branch, latches, out, w.pos, w.vel, w.node_force, w.tension, w.strain,
+                w.power[stage])
+
+
+@njit(cache=True)
+def rk4_step(model, t, dt, y, kind, peak, branch, latches, w, energy):
+    """Classical RK4 (the paper's, Section 4) from y(t), whose derivative is already in w.k1; fourth order,
+    stable for |λ|·dt < 2.785 on the real axis and 2√2 on the imaginary one. The power terms are integrated
+    with the same weights."""
+    for j in range(y.size):
+        w.stage[j] = y[j] + 0.5 * dt * w.k1[j]
+    evaluate(model, t + 0.5 * dt, w.stage, kind, peak, branch, latches, w.k2, w, 1)
+    for j in range(y.size):
+        w.stage[j] = y[j] + 0.5 * dt * w.k2[j]
+    evaluate(model, t + 0.5 * dt, w.stage, kind, peak, branch, latches, w.k3, w, 2)
+    for j in range(y.size):
+        w.stage[j] = y[j] + dt * w.k3[j]
+    evaluate(model, t + dt, w.stage, kind, peak, branch, latches, w.k4, w, 3)
+    for j in range(y.size):
+        y[j] += dt / 6.0 * (w.k1[j] + 2.0 * w.k2[j] + 2.0 * w.k3[j] + w.k4[j])
+    for j in range(N_POWER):
+        energy[j] += dt / 6.0 * (w.power[0, j] + 2.0 * w.power[1, j] + 2.0 * w.power[2, j] + w.power[3, j])
+
+
+@njit(cache=True)
+def symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy):
+    """Symplectic (semi-implicit) Euler from y(t) with its derivative in w.k1: velocities first, then positions
+    with the new velocities; first order, stable for ω·dt < 2."""
+    ndof = y.size // 2
+    for j in range(ndof):
+        y[ndof + j] += dt * w.k1[ndof + j]
+        y[j] += dt * y[ndof + j]
+    for j in range(N_POWER):
+        energy[j] += dt * w.power[0, j]
+
+
+@njit(cache=True)
+def _step_rules(model, t, y, kind, peak, latches, w, settings, release_time, energy, track):
+    """The rules applied at y(t) before a step: the release of held bars (Section 3.3.2), the line's
+    break-away from the container, payout of stowed nodes, leaving the rail. Returns True if the model
+    changed (its derivative must be evaluated again)."""
+    changed = release_held_nodes(
+        t, kind, w.node_force, settings[RELEASE_THRESHOLD], settings[RELEASE_FRICTION], release_time
+    )
+    if latches[MOUTH_LATCH] != 0 and _break_away(model, t, kind, w.tension, latches, track):
+        changed = True
+    if latches[MOUTH_LATCH] == 0 and pay_out(model, t, y, kind, peak, release_time, energy):
+        changed = True  # nothing pays out while the line is stuck in the container
+    if latches[RAIL_LATCH] != 0:
+        _on_rail_check(model, t, y, latches, track)
+        changed = changed or latches[RAIL_LATCH] == 0
+    return changed
 
 
 @njit(cache=True)
@@ -230,65 +303,39 @@ def advance(
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
-    Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the release of held bars
-    (Section 3.3.2), payout of stowed nodes, the line's break-away from the container, the rail, running
-    extremes, landing and rest; then one step,
-    followed by the update of the viscoelastic branches (rtns.core.damping), implicit in the velocities.
-    Samples every step index (counted from step0) divisible by sample_every into out_*; status receives
-    [code, steps taken, samples written, index of the offending node/element].
+    Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the step rules
+    (:func:`_step_rules`), running extremes, landing and rest; then one step of the integrator (RK4 or
+    symplectic Euler), followed by the update of the viscoelastic branches (rtns.core.damping, backward Euler
+    with the velocities). Samples every step index (counted from step0) divisible by sample_every into out_*;
+    status receives [code, steps taken, samples written, index of the offending node/element].
     """
     n = model.node_mass.size
-    pos = np.empty((n, 2))
-    vel = np.empty((n, 2))
-    node_force = np.empty((n, 2))
-    tension = np.empty(n - 1)
-    strain = np.empty(n - 1)
-    power = np.empty((4, N_POWER))
-    k1 = np.empty_like(y)
-    k2 = np.empty_like(y)
-    k3 = np.empty_like(y)
-    k4 = np.empty_like(y)
-    stage = np.empty_like(y)
-    diag = np.empty((n, 2, 2))
-    upper = np.empty((max(n - 1, 0), 2, 2))
-    lower = np.empty((max(n - 1, 0), 2, 2))
-    rhs = np.empty((n, 2))
-    ndof = y.size // 2
+    w = new_work(n, y.size)
     stop_mode = int(settings[STOP_MODE])
     n_out = 0
     status[0] = RUNNING
     for k in range(n_steps):
         t = t0 + k * dt
-        derivatives(model, t, y, kind, peak, branch, latches, k1, pos, vel, node_force, tension, strain, power[0])
+        evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
         bad = _first_non_finite_node(y)
         if bad != -2:
             status[0], status[1], status[2], status[3] = NON_FINITE, k, n_out, bad
             return
         for e in range(n - 1):
-            if strain[e] > settings[MAX_STRAIN]:
+            if w.strain[e] > settings[MAX_STRAIN]:
                 status[0], status[1], status[2], status[3] = RUNAWAY_STRAIN, k, n_out, e
                 return
-            peak[e] = max(peak[e], strain[e])
-        changed = release_held_nodes(
-            t, kind, node_force, settings[RELEASE_THRESHOLD], settings[RELEASE_FRICTION], release_time
-        )
-        if latches[MOUTH_LATCH] != 0 and _break_away(model, kind, tension, latches):
-            changed = True
-        if latches[MOUTH_LATCH] == 0 and pay_out(model, t, y, kind, peak, release_time, energy):
-            changed = True  # nothing pays out while the line is stuck in the container
-        if latches[RAIL_LATCH] != 0:
-            _on_rail_check(model, t, y, latches, track)
-            changed = changed or latches[RAIL_LATCH] == 0
-        if changed:
-            derivatives(model, t, y, kind, peak, branch, latches, k1, pos, vel, node_force, tension, strain, power[0])
-        landed = _track_step(model, t, y, tension, tow_elements, retaining, track)
+            peak[e] = max(peak[e], w.strain[e])
+        if _step_rules(model, t, y, kind, peak, latches, w, settings, release_time, energy, track):
+            evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
+        landed = _track_step(model, t, y, w.tension, tow_elements, retaining, track)
         stop = (landed and stop_mode == STOP_AT_LANDING) or (
             stop_mode == STOP_AT_REST and not np.isnan(track[LAND_T]) and _at_rest(y, kind, settings[REST_SPEED])
         )
         if (step0 + k) % sample_every == 0 or stop:
             out_t[n_out] = t
             out_y[n_out, :] = y
-            out_tension[n_out, :] = tension
+            out_tension[n_out, :] = w.tension
             n_out += 1
         if stop:
             if stop_mode == STOP_AT_REST:
@@ -296,30 +343,11 @@ def advance(
             status[0], status[1], status[2], status[3] = LANDED if landed else AT_REST, k, n_out, 0
             return
         if integrator == RK4:
-            for j in range(y.size):
-                stage[j] = y[j] + 0.5 * dt * k1[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, latches, k2, pos, vel, node_force, tension, strain,
-                        power[1])
-            for j in range(y.size):
-                stage[j] = y[j] + 0.5 * dt * k2[j]
-            derivatives(model, t + 0.5 * dt, stage, kind, peak, branch, latches, k3, pos, vel, node_force, tension, strain,
-                        power[2])
-            for j in range(y.size):
-                stage[j] = y[j] + dt * k3[j]
-            derivatives(model, t + dt, stage, kind, peak, branch, latches, k4, pos, vel, node_force, tension, strain,
-                        power[3])
-            for j in range(y.size):
-                y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-            for j in range(N_POWER):
-                energy[j] += dt / 6.0 * (power[0, j] + 2.0 * power[1, j] + 2.0 * power[2, j] + power[3, j])
+            rk4_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         else:
-            for j in range(ndof):
-                y[ndof + j] += dt * k1[ndof + j]
-                y[j] += dt * y[ndof + j]
-            for j in range(N_POWER):
-                energy[j] += dt * power[0, j]
+            symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
-            relax_branches(model, y, kind, dt, branch, energy, diag, upper, lower, rhs)
+            relax_branches(model, y, kind, dt, branch, energy, w.diag, w.upper, w.lower, w.rhs)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0

@@ -18,6 +18,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from rtns.results.events import EventKind
 from rtns.results.files import atomic_write
 from rtns.results.result import Result
 
@@ -37,13 +38,14 @@ ROCKET_COLOUR = "green"
 # the scale of the whole system. Less than the plot's padding, so the nose is never clipped.
 ROCKET_DRAWN_FRACTION = 0.035
 
-EVENT_STYLES = {  # event kind -> (legend label, colour)
-    "bar": ("supporting bar released", "tab:blue"),
-    "burnout": ("burnout", "tab:orange"),
-    "taut": ("retaining rope taut", "goldenrod"),
-    "landed": ("rocket landed", "tab:brown"),
-    "rail": ("rocket left the launch rail", "tab:green"),
-    "rest": ("system at rest", "tab:gray"),
+EVENT_COLOURS = {  # colour of each kind of event; its legend label is the kind's wording
+    EventKind.LINE_BROKE_AWAY: "tab:purple",
+    EventKind.RAIL_EXIT: "tab:green",
+    EventKind.BAR_RELEASED: "tab:blue",
+    EventKind.BURNOUT: "tab:orange",
+    EventKind.RETAINING_TAUT: "goldenrod",
+    EventKind.LANDED: "tab:brown",
+    EventKind.AT_REST: "tab:gray",
 }
 DPI = 120
 
@@ -51,23 +53,15 @@ DPI = 120
 # --- shared pieces ------------------------------------------------------------------------------------------
 
 
-def _event_kind(name: str) -> str:
-    if name.startswith("supporting bar"):
-        return "bar"
-    return {label: kind for kind, (label, _) in EVENT_STYLES.items()}[name]
-
-
 def _mark_events(ax: Axes, result: Result) -> None:
     """Dashed vertical lines at the run's events; each kind is labelled once, so bar releases share one entry."""
     labelled = set()
-    for event in result.events():
-        kind = _event_kind(event["event"])
-        label, colour = EVENT_STYLES[kind]
+    for event in result.event_list():
         ax.axvline(
-            event["time_s"], color=colour, linestyle="--", linewidth=0.9, alpha=0.8,
-            label=label if kind not in labelled else "_nolegend_",
+            event.time_s, color=EVENT_COLOURS[event.kind], linestyle="--", linewidth=0.9, alpha=0.8,
+            label=event.kind.value if event.kind not in labelled else "_nolegend_",
         )
-        labelled.add(kind)
+        labelled.add(event.kind)
 
 
 def _has_rocket(result: Result) -> bool:

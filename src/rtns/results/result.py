@@ -17,6 +17,7 @@ import xarray as xr
 from rtns.config.schema import SystemConfig
 from rtns.core.equations import ROCKET_DOF
 from rtns.physics.thrust import thrust_at
+from rtns.results.events import Event, run_events
 from rtns.results.files import atomic_write
 from rtns.system.assembly import System
 
@@ -59,18 +60,14 @@ class Result:
     def bar_release_times_s(self) -> list[float | None]:
         return [_finite(self.info.release_time_s[i]) for i in self.system.bar_nodes]
 
+    def event_list(self) -> list[Event]:
+        """Events in time order (rtns.results.events)."""
+        return run_events(self.bar_release_times_s, self.system.burnout_s, float(self.dataset.time[-1]),
+                          self.info.track)
+
     def events(self) -> list[dict[str, Any]]:
-        """Events in time order: each bar's release, burnout, retaining rope taut, landing."""
-        track = self.info.track
-        found = [(f"supporting bar {k + 1} released", t) for k, t in enumerate(self.bar_release_times_s)]
-        burnout = self.system.burnout_s
-        if burnout is not None and burnout <= float(self.dataset.time[-1]):
-            found.append(("burnout", burnout))
-        found.append(("rocket left the launch rail", _finite(track["rail_exit_time"])))
-        found.append(("retaining rope taut", _finite(track["retaining_taut_time"])))
-        found.append(("rocket landed", _finite(track["landing_time"])))
-        found.append(("system at rest", _finite(track["rest_time"])))
-        return sorted(({"event": name, "time_s": t} for name, t in found if t is not None), key=lambda e: e["time_s"])
+        """Events in time order, as the summary lists them."""
+        return [event.as_dict() for event in self.event_list()]
 
     def summary(self) -> dict[str, Any]:
         track, info = self.info.track, self.info
