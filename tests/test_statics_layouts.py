@@ -144,7 +144,8 @@ def test_the_bridle_node_hangs_on_its_strap_and_the_line_tied_to_the_pile(slack)
     mouth, tied to the pile with the line out of it (the tail–mouth distance less the strap, plus the initial
     slack) as its rest length. The strap carries the node's weight and the tie's pull along the tie, which the
     pile's friction holds: it is below the holding force."""
-    config = configure("prototype", [f"stowage.initial_slack_m={slack}"])
+    # wire rope at 0.3 m, so that node 0 is the last free node for both slacks
+    config = configure("prototype", [f"stowage.initial_slack_m={slack}", "sections.wire_rope.segment_length_m=0.3"])
     system = build_system(config)
     assert system.node_kind[0] == kinds.FREE and system.node_kind[1] == kinds.STOWED
     tail = system.rocket.tail()
