@@ -13,7 +13,7 @@ import numpy as np
 
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators
-from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Model
+from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
 from rtns.core.kinds import FREE
 from rtns.core.stepping import align_to_output, highest_rate, stable_step
 from rtns.results.energy import energy_account
@@ -33,14 +33,15 @@ class StepChoice:
     rule: str
 
 
-def _bridle(config: SystemConfig, system: System) -> tuple[float, float, float]:
-    """(length, stiffness, damping coefficient): c = 2ζ√(k·m) with m the first lumped mass and the rocket's
-    effective mass at its tail in series."""
+def _bridle(config: SystemConfig, system: System) -> Bridle:
+    """The strap's length, stiffness and damping coefficient c = 2ζ√(k·m), m the first lumped mass and the
+    rocket's effective mass at its tail in series."""
     tow = config.rocket.tow if config.rocket else None
     if tow is None or tow.kind != "bridle":
-        return 0.0, 0.0, 0.0
+        return Bridle(0.0, 0.0, 0.0)
     m = 1.0 / (1.0 / system.rocket.tail_mass() + 1.0 / system.node_mass[0])
-    return tow.length_m, tow.stiffness_N_per_m, 2.0 * tow.damping_ratio * math.sqrt(tow.stiffness_N_per_m * m)
+    return Bridle(tow.length_m, tow.stiffness_N_per_m,
+                  2.0 * tow.damping_ratio * math.sqrt(tow.stiffness_N_per_m * m))
 
 
 def _entry_speed_fraction(system: System) -> np.ndarray:
@@ -92,14 +93,14 @@ def make_model(config: SystemConfig, system: System) -> Model:
         thrust_times=system.thrust_times,
         thrust_forces=system.thrust_forces,
         ground=(
-            (1.0, ground_stiffness_per_mass(config), 4.0 * math.pi * ground.contact_frequency_hz * ground.damping_ratio,
-             ground.friction_coefficient, ground.slip_speed_mps)
-            if ground else (0.0, 0.0, 0.0, 0.0, 1.0)
+            Ground(1.0, ground_stiffness_per_mass(config), 4.0 * math.pi * ground.contact_frequency_hz * ground.damping_ratio,
+                   ground.friction_coefficient, ground.slip_speed_mps)
+            if ground else Ground(0.0, 0.0, 0.0, 0.0, 1.0)
         ),
-        rail=(rail.length_m, *r.centroid, r.pitch) if rail else (0.0, 0.0, 0.0, 0.0),
+        rail=Rail(rail.length_m, *r.centroid, r.pitch) if rail else Rail(0.0, 0.0, 0.0, 0.0),
         bridle=_bridle(config, system),
-        mouth=(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length) if stow
-        else (0.0, 0.0, 0.0, 0.0),
+        mouth=Mouth(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length) if stow
+        else Mouth(0.0, 0.0, 0.0, 0.0),
         viscoelastic=bool(np.any(system.branch_stiffness > 0)),
     )
 
@@ -119,7 +120,7 @@ def initial_state(system: System) -> np.ndarray:
 
 def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoice:
     num = config.numerics
-    rate = highest_rate(system, bridle_stiffness=model.bridle[1], ground_omega2=model.ground[1])
+    rate = highest_rate(system, bridle_stiffness=model.bridle.stiffness, ground_omega2=model.ground.omega2)
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -216,7 +217,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         stopped={integrators.LANDED: "landed", integrators.AT_REST: "at rest"}.get(code, "t_end"),
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
-        energy=energy_account(system, y0, y, peak, branch, energy, model.bridle[:2]),
+        energy=energy_account(system, y0, y, peak, branch, energy, (model.bridle.length, model.bridle.stiffness)),
         initial_acceleration_mps2=initial_acceleration,
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)

@@ -48,6 +48,12 @@ N_LATCHES = 2
 N_POWER = 6
 POWER_NAMES = ("thrust", "element", "damping", "aerodynamics", "ground", "payout")
 
+# Named parts of the Model (numba keeps the names of nested named tuples)
+Ground = namedtuple("Ground", ["on", "omega2", "damping_rate", "friction", "slip_speed"])  # 1/s², 1/s, -, m/s
+Rail = namedtuple("Rail", ["length", "x0", "y0", "angle"])  # m, m, m, rad; length 0: none
+Bridle = namedtuple("Bridle", ["length", "stiffness", "damping"])  # m, N/m, N·s/m; length 0: rigid tow
+Mouth = namedtuple("Mouth", ["x", "y", "holding_force", "tie_length"])  # m, m, N, m (the line out at t = 0)
+
 # Constant model data for the kernels; arrays are read-only by convention.
 Model = namedtuple(
     "Model",
@@ -75,10 +81,10 @@ Model = namedtuple(
         "rocket_aero",  # (S, d, C_A, C_Nα, x_cp, C_mq); S = 0: none
         "thrust_times",  # s
         "thrust_forces",  # N
-        "ground",  # (on, ω², 2ζω, μ, v_reg)
-        "rail",  # (length, x0, y0, θ0); length 0: none
-        "bridle",  # (length, stiffness, damping coefficient); length 0: rigid tow
-        "mouth",  # (x, y, holding force, tie length: the line out of it at t = 0)
+        "ground",  # Ground: (on, ω², 2ζω, μ, v_reg)
+        "rail",  # Rail
+        "bridle",  # Bridle
+        "mouth",  # Mouth
         "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
     ],
 )
@@ -120,7 +126,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             # payout through the mouth: only the hold-back acts, the holding force plus λ·v_p², with v_p the
             # free node's speed away from the mouth (the stowed node is at rest). Within a step the free node
             # may overshoot the rest length before the node enters; that stretch is not the rope's.
-            t = model.mouth[2] + model.linear_density[e] * max(ldot, 0.0) ** 2
+            t = model.mouth.holding_force + model.linear_density[e] * max(ldot, 0.0) ** 2
             power[P_PAYOUT] -= t * ldot
         else:
             row = model.law_params
@@ -129,9 +135,9 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             if leaving:
                 # stuck in the container: the line out of the mouth tied to the pile, whose friction holds at
                 # most the holding force
-                tie = model.mouth[3]
+                tie = model.mouth.tie_length
                 t_el = min(tension(model.law_id[e], params, ea, (length - tie) / tie, ldot / tie, 0.0),
-                           model.mouth[2])
+                           model.mouth.holding_force)
             else:
                 t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
             t = t_el
@@ -216,9 +222,9 @@ def rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_
     fdy = tail_fy - md * omega * omega * l0 * s
     if on_rail:
         # pitch held, motion along the rail only; the rail stops the rocket sliding back off its start
-        rc, rs = np.cos(model.rail[3]), np.sin(model.rail[3])
+        rc, rs = np.cos(model.rail.angle), np.sin(model.rail.angle)
         along = ((fx + fdx) * rc + (fy + fdy) * rs) / (m0 + md)
-        travelled = (q[1] - model.rail[1]) * rc + (q[2] - model.rail[2]) * rs
+        travelled = (q[1] - model.rail.x0) * rc + (q[2] - model.rail.y0) * rs
         if travelled <= 0.0 and along < 0.0 and qd[1] * rc + qd[2] * rs <= 0.0:
             along = 0.0
         out[0] = 0.0

@@ -87,7 +87,7 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
         speed = max(0.0, y[ndof + a] * wx + y[ndof + a + 1] * wy)
         row = model.law_params
         params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
-        hold_back = model.mouth[2] + model.linear_density[e] * speed * speed
+        hold_back = model.mouth.holding_force + model.linear_density[e] * speed * speed
         strain = loading_strain(model.law_id[e], params, model.axial_stiffness[e], hold_back)
         length = model.rest_length[e] * (1.0 + strain)
         if d < length:
@@ -218,7 +218,7 @@ def _break_away(model, t, kind, tension, latches, track):
     holding force; until then that element is an ordinary one tied to the pile, its pull capped there
     (rtns.core.equations.element_forces). Returns True if it did."""
     for e in range(kind.size - 1):
-        if kind[e + 1] == STOWED and kind[e] != STOWED and tension[e] >= model.mouth[2]:
+        if kind[e + 1] == STOWED and kind[e] != STOWED and tension[e] >= model.mouth.holding_force:
             latches[MOUTH_LATCH] = 0
             track[BREAK_T] = t
             return True
