@@ -44,7 +44,8 @@ coordinate through the node's stiffness: ~1e-7 m/s² on the paper's steel wire r
 on 0.15 kg nodes); the largest force left on a free node is reported as ``statics_residual_N``.
 
 The wind's drag is not conservative: from the still-air equilibrium, Newton's method on the whole force (the
-drag's tangent by differences), else after dynamic relaxation in the wind, else with the wind raised in steps.
+drag's tangent by differences), else by continuation in the drag from still air (the wind raised in adaptive
+steps, Newton's method at each), else after dynamic relaxation in the wind.
 Friction is zero at rest, so a wind on line lying slack on the ground may have no equilibrium near the
 still-air one; the still-air state is then kept, and ``statics_residual_N`` reports the drag left on it.
 """
@@ -491,25 +492,51 @@ def _windy_newton(chain: _Chain, x, tol_acc, max_iterations=40):
 
 
 def _in_the_wind(chain: _Chain, x, tol_acc):
-    """From the still-air equilibrium to the one in the wind: directly, else after dynamic relaxation in the
-    wind, else with the wind's speed raised in quarters."""
+    """From the still-air equilibrium to the one in the wind: directly; else by continuation in the drag from
+    still air (:func:`_wind_continuation`); else after dynamic relaxation in the wind."""
     chain.wind_scale = 1.0
     outcome = _windy_newton(chain, x, tol_acc)
     if outcome.converged:
         return outcome
     iterations = outcome.iterations
-    outcome = _windy_newton(chain, _relax(chain, outcome.x, steps=5000), tol_acc)
-    if outcome.converged:
-        return _Outcome(outcome.x, True, iterations + outcome.iterations, outcome.acceleration)
+    outcome = _wind_continuation(chain, x, tol_acc)
     iterations += outcome.iterations
-    for scale in (0.25, 0.5, 0.75, 1.0):
-        chain.wind_scale = scale
-        outcome = _windy_newton(chain, x, tol_acc if scale == 1.0 else max(tol_acc, 1e-6))
-        iterations += outcome.iterations
-        if not outcome.converged:
-            break
-        x = outcome.x
-    return _Outcome(outcome.x, outcome.converged, iterations, outcome.acceleration)
+    if outcome.converged:
+        return _Outcome(outcome.x, True, iterations, outcome.acceleration)
+    chain.wind_scale = 1.0
+    outcome = _windy_newton(chain, _relax(chain, outcome.x, steps=5000), tol_acc)
+    return _Outcome(outcome.x, outcome.converged, iterations + outcome.iterations, outcome.acceleration)
+
+
+def _wind_continuation(chain: _Chain, x, tol_acc, first=0.25, smallest=1.0 / 1024, budget=2000):
+    """The wind raised from still air in steps of its drag λ = (u/u_w)² (the drag is quadratic in the speed,
+    so linear in λ), Newton's method at each from the last equilibrium, extrapolated along the last step:
+    a step that converges doubles the next, one that fails is cut to a quarter, and the continuation gives up
+    below ``smallest`` or past ``budget`` iterations (line slack on the ground: no nearby equilibrium in any
+    wind). A wind that swings hanging loops far from still air (a headwind on the net's belts between bars:
+    a metre at 8 m/s on the 0.125 m mesh) is out of reach of Newton's full steps from still air, each of
+    which turns stiff segments through large angles and stretches them; small steps keep them near."""
+    done, step = 0.0, float(first)
+    before = None  # (λ, equilibrium) of the step before, for the predictor
+    iterations = 0
+    outcome = _Outcome(x, False, 0, float(chain.accelerations(x).max(initial=0.0)))
+    try:
+        while done < 1.0:
+            target = min(1.0, done + step)
+            chain.wind_scale = math.sqrt(target)
+            start = x if before is None else x + (target - done) / (done - before[0]) * (x - before[1])
+            outcome = _windy_newton(chain, start, tol_acc if target == 1.0 else max(tol_acc, 1e-6))
+            iterations += outcome.iterations
+            if outcome.converged:
+                before, x, done = (done, x), outcome.x, target
+                step = min(2.0 * step, 1.0)
+                continue
+            step *= 0.25
+            if step < smallest or iterations > budget:
+                return _Outcome(x, False, iterations, outcome.acceleration)
+    finally:
+        chain.wind_scale = 1.0
+    return _Outcome(x, True, iterations, outcome.acceleration)
 
 
 def _relax(chain: _Chain, x, steps=20000, target=1e-4):
