@@ -21,7 +21,7 @@ import rtns
 from rtns.cli import main
 from rtns.config.schema import MemoryLaw, PaperHysteresisLaw
 from rtns.core import kinds
-from rtns.core.equations import N_LATCHES, N_POWER, P_AERO, P_DAMPING, P_ELASTIC, element_forces
+from rtns.core.equations import N_POWER, P_AERO, P_DAMPING, P_ELASTIC, Mouth, element_forces
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
 from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, maxwell_branch, stored_energy, tension
@@ -365,16 +365,32 @@ def two_node_model():
     return make_model(cfg, system), system
 
 
-def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0, branch=0.0):
+def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0, branch=0.0, latches=(0, 0)):
     n = len(pos)
     node_force = np.zeros((n, 2))
     t = np.zeros(n - 1)
     s = np.zeros(n - 1)
     power = np.zeros(N_POWER)
     element_forces(model, np.asarray(pos, float), np.asarray(vel, float), np.asarray(kind, dtype=np.int64),
-                   np.full(n - 1, peak), np.full(n - 1, branch), np.zeros(N_LATCHES, dtype=np.int64), node_force, t,
+                   np.full(n - 1, peak), np.full(n - 1, branch), np.array(latches, dtype=np.int64), node_force, t,
                    s, power)
     return node_force, t, power
+
+
+def test_the_element_leaving_the_mouth_is_tied_to_the_pile_until_the_line_breaks_away(two_node_model):
+    """Latched: an ordinary element of the tie's rest length, its pull capped at the holding force (static
+    friction); unlatched: the payout's hold-back H + λ·v², whatever its length."""
+    model, _ = two_node_model
+    hold, tie, density = 5.0, 0.4, 0.5
+    model = model._replace(mouth=Mouth(0.0, 0.0, hold, tie), linear_density=np.array([density]))
+    kind = (kinds.FREE, kinds.STOWED)
+    for length, vx in ((0.39, 0.0), (0.4 + 1e-6, 0.0), (0.4 + 1e-5, -3.0), (0.5, 2.0)):
+        pos, vel = [[0, 0], [length, 0]], [[-vx, 0], [0, 0]]  # the free node 0 moves away from the pile at vx
+        stuck = min(max(EA * (length - tie) / tie, 0.0), hold)
+        _, t, _ = run_element_forces(model, pos, vel, kind=kind, latches=(0, 1))
+        assert t[0] == pytest.approx(stuck, rel=1e-12, abs=1e-12)
+        _, t, _ = run_element_forces(model, pos, vel, kind=kind, latches=(0, 0))
+        assert t[0] == pytest.approx(hold + density * max(vx, 0.0) ** 2, rel=1e-12)
 
 
 def test_element_loop_adds_the_branch_force_while_taut_and_never_pushes(two_node_model):

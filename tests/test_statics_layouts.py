@@ -259,6 +259,25 @@ def test_without_ground_a_fixing_point_below_zero_is_a_layout_like_any_other():
     assert worst_free_acceleration(config, system) < KERNEL_TOLERANCE
 
 
+def test_the_line_out_of_the_mouth_does_not_depend_on_the_mesh():
+    """The line laid out of the container before launch (the strap's end to the mouth) is the tail–mouth
+    distance less the strap plus the initial slack at any mesh; the element leaving the mouth holds what its
+    free nodes leave over, so the first snatch does not move with the segment length."""
+    out = []
+    for ds in (0.3, 0.15, 0.1, 0.075):
+        config = configure("prototype", [f"sections.wire_rope.segment_length_m={ds}", "stowage.mouth_x_m=1.5",
+                                         "stowage.initial_slack_m=0.3"])
+        system = build_system(config)
+        kind = system.node_kind
+        leaving = int(np.flatnonzero((kind[1:] == kinds.STOWED) & (kind[:-1] != kinds.STOWED))[0])
+        out.append(system.rest_length[:leaving].sum() + system.mouth_tie_length)
+        assert 0 < system.mouth_tie_length <= ds * (1 + 1e-12)
+    np.testing.assert_allclose(out, out[0], rtol=1e-12)
+    tail, stow = system.rocket.tail(), config.stowage
+    reach = math.hypot(stow.mouth_x_m - tail[0], stow.mouth_y_m - tail[1])
+    assert out[0] == pytest.approx(reach - config.rocket.tow.length_m + stow.initial_slack_m, rel=1e-12)
+
+
 def test_a_line_laid_slack_to_a_distant_mouth_hangs_between_tail_and_mouth():
     """Mouth 1.2 m in front of the tail, 0.3 m of slack: the strap and the free wire-rope segments hang between
     them, tied to the pile, which holds the hanging line's pull (below the holding force)."""
