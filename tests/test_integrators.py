@@ -60,3 +60,53 @@ def test_symplectic_euler_is_first_order(reference):
     # Störmer–Verlet with a half-step velocity offset ½·dt·a(0), which gives the O(dt) error; started at a
     # static equilibrium (a(0) = 0) the same scheme shows second order (measured ratio 3.9–4.0).
     assert np.all((ratio > 1.8) & (ratio < 2.2)), (err, ratio)
+
+
+# --- velocity Verlet with multiple time stepping ---------------------------------------------------------------
+
+
+def _stiff_and_soft_line(integrator, dt=None, sub_stepped=()):
+    """A 10 kg rocket, no gravity, towing on a swivel strap a line of a stiff section (0.5 m of EA = 1e7 N in
+    0.125 m segments, a steel rope) and a soft one (1 m of EA = 1e4 N) to a fixing point, laid straight at
+    rest length; a constant thrust stretches the soft section, the stiff one rings."""
+    numerics = {"integrator": integrator, "t_end_s": 0.3, "output_interval_s": 1e-3, "stop_at_landing": False,
+                "sub_stepped_sections": list(sub_stepped)}
+    if dt is not None:
+        numerics["dt_s"] = dt
+    section = lambda name, length, ea, seg: dict(name=name, length_m=length, linear_density_kg_per_m=0.1,
+                                               area_mm2=1.0, modulus_GPa=ea / 1e3, segment_length_m=seg)
+    data = dict(
+        model="full", name="stiff-and-soft",
+        rocket=dict(mass_kg=10.0, moment_of_inertia_kg_m2=1.0, centroid_to_tail_m=0.25, launch_angle_deg=0.0,
+                    centroid_x_m=0.0, centroid_y_m=1.0, tow=dict(kind="bridle", length_m=0.1,
+                                                                  stiffness_N_per_m=1e5, damping_ratio=0.0)),
+        thrust=dict(kind="constant", thrust_N=100.0, burn_time_s=10.0),
+        environment=dict(gravity_mps2=0.0),
+        sections=[section("stiff", 0.5, 1e7, 0.125), section("soft", 1.0, 1e4, 0.25)],
+        fixing_point=dict(x_m=-0.25 - 0.1 - 1.5, y_m=1.0),
+        numerics=numerics,
+    )
+    return rtns.load_config(data)
+
+
+def test_verlet_sub_steps_a_stiff_section_and_keeps_second_order():
+    """Sub-stepping the stiff section lifts its limit on the step (the soft one and the strap set it) and the
+    flight agrees with RK4 at its own, far smaller, step; halving Verlet's step quarters its error."""
+    reference = rtns.simulate(_stiff_and_soft_line("rk4"))
+    x_ref = reference.dataset.rocket_x.values
+    runs = [rtns.simulate(_stiff_and_soft_line("verlet", sub_stepped=["stiff"]))]
+    dt = runs[0].summary()["dt_s"]
+    # the step stops short of the stiff section's half period (impulse resonance), still 2.3 x RK4's
+    assert dt > 2 * reference.summary()["dt_s"]
+    assert "sub-steps of stiff" in runs[0].summary()["step_rule"]
+    runs.append(rtns.simulate(_stiff_and_soft_line("verlet", dt=dt / 2, sub_stepped=["stiff"])))
+    amplitude = np.ptp(x_ref)
+    errors = [np.max(np.abs(r.dataset.rocket_x.values - x_ref)) / amplitude for r in runs]
+    assert errors[0] < 1e-3
+    assert 3.0 < errors[0] / errors[1] < 8.0  # second order (measured 5.2: the sub-steps halve too)
+    # without sub-stepping, Verlet at that step is past the stiff section's stability limit
+    with pytest.raises(rtns.SimulationError):
+        rtns.simulate(_stiff_and_soft_line("verlet", dt=dt))
+    # undamped and conservative: the energy account closes to the trapezoid's second-order error
+    e = runs[1].summary()["energy"]
+    assert abs(e["residual_J"]) < 1e-4 * e["thrust_work_J"]

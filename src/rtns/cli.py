@@ -40,7 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--preset", help="a shipped preset instead of a file (see `rtns presets`)")
     sim.add_argument("--out", required=True, type=Path, help="output folder")
     sim.add_argument("--dt", type=float, help="fixed time step in s (default: the stable-step rule)")
-    sim.add_argument("--integrator", choices=["rk4", "symplectic_euler"])
+    sim.add_argument("--integrator", choices=["rk4", "symplectic_euler", "verlet"])
     sim.add_argument("--t-end", type=float, help="end time in s")
     sim.add_argument(
         "--set", action="append", default=[], metavar="PATH=VALUE",
@@ -73,7 +73,7 @@ def _overrides(args) -> list[str]:
         if args.t_end is None:  # coming to rest takes longer than the flight
             items.append("numerics.t_end_s=30.0")
     if args.paper_numerics:
-        items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6"]
+        items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6", "numerics.sub_stepped_sections=[]"]
     if args.integrator:
         items.append(f"numerics.integrator={args.integrator}")
     if args.dt is not None:

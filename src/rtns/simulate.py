@@ -14,6 +14,7 @@ import numpy as np
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
+from rtns.core import kinds
 from rtns.core.kinds import FREE
 from rtns.core.stepping import align_to_output, highest_rate, stable_step
 from rtns.results.energy import energy_account
@@ -25,12 +26,19 @@ class SimulationError(RuntimeError):
     """A run that blew up numerically; the message names the time, the node or element and a remedy."""
 
 
+# Verlet's multiple time stepping stays below this fraction of the sub-stepped modes' half period
+# (ω_fast·dt < 0.9π): measured on tests/test_integrators.py's stiff-and-soft line, the error grows 2000-fold
+# between 0.9π and 2.6π (the resonance of impulse multiple time stepping, Biesiadecki & Skeel 1993)
+MTS_RESONANCE = 0.9
+
+
 @dataclass(frozen=True)
 class StepChoice:
     dt: float
     sample_every: int
     rate_max: float
     rule: str
+    substeps: int = 1  # Verlet's sub-steps of the sub-stepped sections per step
 
 
 def _bridle(config: SystemConfig, system: System) -> Bridle:
@@ -102,7 +110,17 @@ def make_model(config: SystemConfig, system: System) -> Model:
         mouth=Mouth(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length) if stow
         else Mouth(0.0, 0.0, 0.0, 0.0),
         viscoelastic=bool(np.any(system.branch_stiffness > 0)),
+        sub_stepped=_sub_stepped(config, system),
     )
+
+
+def _sub_stepped(config: SystemConfig, system: System) -> np.ndarray:
+    """The elements Verlet sub-steps: those of numerics.sub_stepped_sections, but not one at a rigidly attached
+    tow point, whose force acts on the rocket (only free nodes take the fast kicks)."""
+    mask = np.isin(system.element_section, config.numerics.sub_stepped_sections)
+    if system.node_kind.size and system.node_kind[0] == kinds.ATTACHED:
+        mask[0] = False
+    return mask
 
 
 def initial_state(system: System) -> np.ndarray:
@@ -120,7 +138,9 @@ def initial_state(system: System) -> np.ndarray:
 
 def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoice:
     num = config.numerics
-    rate = highest_rate(system, bridle_stiffness=model.bridle.stiffness, ground_omega2=model.ground.omega2)
+    slow = ~model.sub_stepped
+    rate = highest_rate(system, bridle_stiffness=model.bridle.stiffness, ground_omega2=model.ground.omega2,
+                        elements=slow)
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -129,7 +149,16 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
         if not math.isfinite(dt):
             dt = num.output_interval_s
     dt, sample_every = align_to_output(min(dt, num.output_interval_s), num.output_interval_s)
-    return StepChoice(dt, sample_every, rate, rule)
+    substeps = 1
+    if np.any(model.sub_stepped):
+        fast = highest_rate(system, elements=model.sub_stepped)
+        if num.dt_s is None and dt > MTS_RESONANCE * math.pi / fast:
+            # multiple time stepping pumps energy into the fast modes once the step nears their half period
+            dt, sample_every = align_to_output(MTS_RESONANCE * math.pi / fast, num.output_interval_s)
+            rule += f", capped at {MTS_RESONANCE} x half the sub-stepped sections' shortest period"
+        substeps = max(1, math.ceil(dt / stable_step(num.integrator, num.safety_factor, fast)))
+        rule += f", {substeps} sub-steps of {', '.join(num.sub_stepped_sections)}"
+    return StepChoice(dt, sample_every, rate, rule, substeps)
 
 
 def _retaining_span(system: System) -> np.ndarray:
@@ -159,7 +188,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         else integrators.STOP_AT_LANDING if num.stop_at_landing else integrators.STOP_AT_T_END
     )
     settings = np.array([config.release.threshold_N, config.release.rail_friction_coefficient, num.max_strain,
-                         stop_mode, num.rest_speed_mps])
+                         stop_mode, num.rest_speed_mps, step.substeps])
     track = integrators.new_track()
     retaining = _retaining_span(system)
     tow = system.tow_elements.astype(np.int64)

@@ -290,7 +290,12 @@ class Release(Strict):
 
 
 class Numerics(Strict):
-    integrator: Literal["rk4", "symplectic_euler"] = "rk4"
+    integrator: Literal["rk4", "symplectic_euler", "verlet"] = "rk4"
+    sub_stepped_sections: list[Name] = Field(
+        default_factory=list,
+        description="verlet only: sections whose elements' elastic forces are integrated with sub-steps "
+        "inside each step (multiple time stepping), so that their stiffness does not set the step",
+    )
     dt_s: Positive | None = Field(None, description="fixed step; None: the stable-step rule (rtns.core.stepping)")
     safety_factor: float = Field(0.5, gt=0, le=1, description="fraction of the integrator's stability limit")
     t_end_s: Positive = 10.0
@@ -334,6 +339,11 @@ class SystemConfig(Strict):
         names = [s.name for s in self.sections]
         if len(set(names)) != len(names):
             raise ValueError(f"sections: names must be unique, got {names}")
+        for sub in self.numerics.sub_stepped_sections:
+            if sub not in names:
+                raise ValueError(f"numerics.sub_stepped_sections: no section named {sub!r} (sections: {names})")
+        if self.numerics.sub_stepped_sections and self.numerics.integrator != "verlet":
+            raise ValueError("numerics.sub_stepped_sections: only the verlet integrator sub-steps sections")
         for held in self.release.held_sections:
             if held not in names:
                 raise ValueError(f"release.held_sections: no section named {held!r} (sections: {names})")

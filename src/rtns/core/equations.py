@@ -86,6 +86,7 @@ Model = namedtuple(
         "bridle",  # Bridle
         "mouth",  # Mouth
         "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
+        "sub_stepped",  # (n-1,) bool: the element's elastic force is sub-stepped (rtns.core.integrators)
     ],
 )
 
@@ -174,6 +175,40 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             node_force[i, 0] += fx
             node_force[i, 1] += fy
             power[P_GROUND] += fx * vel[i, 0] + fy * vel[i, 1]
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def fast_accelerations(model, y, kind, peak, out):
+    """The accelerations of the free nodes from the elastic forces of the sub-stepped elements alone (their
+    law on the element's strain; not the one leaving the container mouth), into out[ndof:]; zero elsewhere.
+    Returns those forces' power on their elements, Σ T·dl/dt (W)."""
+    ndof = y.size // 2
+    for k in range(ndof, y.size):
+        out[k] = 0.0
+    n = model.node_mass.size
+    power = 0.0
+    for e in range(n - 1):
+        if not model.sub_stepped[e] or kind[e + 1] == STOWED:
+            continue
+        a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
+        dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
+        length = np.sqrt(dx * dx + dy * dy)
+        l0 = model.rest_length[e]
+        if length <= l0:
+            continue
+        ldot = ((y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy) / length
+        row = model.law_params
+        t = tension(model.law_id[e], (row[e, 0], row[e, 1], row[e, 2], row[e, 3]), model.axial_stiffness[e],
+                    (length - l0) / l0, ldot / l0, peak[e])
+        power += t * ldot
+        fx, fy = t * dx / length, t * dy / length
+        if kind[e] == FREE:
+            out[ndof + a] += fx / model.node_mass[e]
+            out[ndof + a + 1] += fy / model.node_mass[e]
+        if kind[e + 1] == FREE:
+            out[ndof + b] -= fx / model.node_mass[e + 1]
+            out[ndof + b + 1] -= fy / model.node_mass[e + 1]
+    return power
 
 
 @njit(cache=True, fastmath=FAST_MATH)

@@ -16,13 +16,16 @@ import numpy as np
 from numba import njit
 
 from rtns.core.damping import relax_branches
-from rtns.core.equations import MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, tail_point
+from rtns.core.equations import (
+    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, tail_point,
+)
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 from rtns.physics.tension import energy_at_peak, loading_strain
 
 RK4 = 0
 SYMPLECTIC_EULER = 1
-INTEGRATORS = {"rk4": RK4, "symplectic_euler": SYMPLECTIC_EULER}
+VERLET = 2
+INTEGRATORS = {"rk4": RK4, "symplectic_euler": SYMPLECTIC_EULER, "verlet": VERLET}
 
 # status codes returned in status[0]
 RUNNING = 0
@@ -34,7 +37,7 @@ AT_REST = 4
 # what ends a run besides t_end (settings[STOP_MODE])
 STOP_AT_T_END, STOP_AT_LANDING, STOP_AT_REST = 0, 1, 2
 # the `settings` array
-(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED) = range(5)
+(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED, SUBSTEPS) = range(6)
 # the `energy` array: integrated power terms (equations.POWER_NAMES), then the kinetic and potential energy
 # given to stowed nodes as they enter the line, and the elastic energy of their pre-stretched elements
 INJECTED, INJECTED_ELASTIC = N_POWER, N_POWER + 1
@@ -279,6 +282,41 @@ def symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energ
 
 
 @njit(cache=True)
+def _add_power(energy, weight, power):
+    for j in range(N_POWER):
+        energy[j] += weight * power[j]
+
+
+@njit(cache=True)
+def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
+    """Velocity Verlet with multiple time stepping (r-RESPA, Tuckerman et al. 1992) from y(t), whose
+    derivative is already in w.k1: a half kick of the slow accelerations (all forces less the sub-stepped
+    elements' elastic ones, rtns.core.equations.fast_accelerations), ``substeps`` velocity-Verlet steps of
+    dt/substeps under the fast ones alone, a half kick of the slow ones at the end. Second order; stable for
+    ω·dt < 2 in the slow forces and ω·dt/substeps < 2 in the fast ones; two evaluations of the whole model
+    per step. Forces that depend on velocity (drag, the payout's hold-back) are evaluated with the velocities
+    of the kick they enter, which is first order in their velocity dependence. The power terms are integrated
+    by the trapezoidal rule between the states at the step's ends (`advance` closes each step with the power
+    of the next step's first evaluation)."""
+    ndof = y.size // 2
+    fast_accelerations(model, y, kind, peak, w.k2)
+    for j in range(ndof, y.size):
+        y[j] += 0.5 * dt * (w.k1[j] - w.k2[j])
+    h = dt / substeps
+    for _ in range(substeps):
+        for j in range(ndof, y.size):
+            y[j] += 0.5 * h * w.k2[j]
+        for j in range(ndof):  # nodes the kernel holds have no velocity and no acceleration: they stay
+            y[j] += h * y[ndof + j]
+        fast_accelerations(model, y, kind, peak, w.k2)
+        for j in range(ndof, y.size):
+            y[j] += 0.5 * h * w.k2[j]
+    evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
+    for j in range(ndof, y.size):
+        y[j] += 0.5 * dt * (w.k3[j] - w.k2[j])
+
+
+@njit(cache=True)
 def _step_rules(model, t, y, kind, peak, latches, w, settings, release_time, energy, track):
     """The rules applied at y(t) before a step: the release of held bars (Section 3.3.2), the line's
     break-away from the container, payout of stowed nodes, leaving the rail. Returns True if the model
@@ -317,6 +355,8 @@ def advance(
     for k in range(n_steps):
         t = t0 + k * dt
         evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
+        if integrator == VERLET and k > 0:  # the previous step's trapezoid closes at the state it reached
+            _add_power(energy, 0.5 * dt, w.power[0])
         bad = _first_non_finite_node(y)
         if bad != -2:
             status[0], status[1], status[2], status[3] = NON_FINITE, k, n_out, bad
@@ -344,10 +384,16 @@ def advance(
             return
         if integrator == RK4:
             rk4_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
+        elif integrator == VERLET:
+            _add_power(energy, 0.5 * dt, w.power[0])
+            verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, latches, w)
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
             relax_branches(model, y, kind, dt, branch, energy, w.diag, w.upper, w.lower, w.rhs)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
+    if integrator == VERLET and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)
+        evaluate(model, t0 + n_steps * dt, y, kind, peak, branch, latches, w.k1, w, 0)
+        _add_power(energy, 0.5 * dt, w.power[0])
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0

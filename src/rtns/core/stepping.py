@@ -13,7 +13,8 @@ symplectic Euler: 2); the step is
 
     dt = safety_factor · limit / r_max        (safety_factor 0.5 by default)
 
-and then shortened so that the output interval is a whole number of steps.
+and then shortened so that the output interval is a whole number of steps. With Verlet's multiple time
+stepping the step comes from every element but the sub-stepped ones, and the sub-steps from those alone.
 """
 
 from __future__ import annotations
@@ -24,12 +25,16 @@ import numpy as np
 
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 
-STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0}
+STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0, "verlet": 2.0}
 
 
-def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0) -> float:
-    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s)."""
+def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+                 elements: np.ndarray | None = None) -> float:
+    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s), counting only the stiffness
+    of ``elements`` (a mask; default all) besides the bridle and the ground."""
     k = system.axial_stiffness / system.rest_length
+    if elements is not None:
+        k = np.where(elements, k, 0.0)
     node_stiffness = np.zeros(system.n_nodes)
     node_stiffness[:-1] += k
     node_stiffness[1:] += k
