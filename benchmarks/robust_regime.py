@@ -238,14 +238,17 @@ def main() -> None:
         means = {key: float(np.mean(values[key])) if values[key] else None for key in SPAN_KEYS}
         all_landed = all(landed(s) for s in runs + [nominal])
         # the convergence study's tolerances: 5 ms on times, 0.5 % on range and apex
-        converged = all_landed and all(c.passed for c in compare(nominal, {"dt/2": half_dt, "segment/2": half_mesh}))
+        checks = compare(nominal, {"dt/2": half_dt, "segment/2": half_mesh})
+        converged = all_landed and all(c.passed for c in checks)
         verdicts.append(f"{label}: {'PASS' if converged and all(within.values()) else 'FAIL'}")
         dt_change, mesh_change = changes(nominal, half_dt), changes(nominal, half_mesh)
         wall = sum(s.get("elapsed_s", 0.0) for s in runs + [nominal])
         ok = {key: ("yes" if within[key] else "NO") for key in SPAN_KEYS}
         rows.append(
-            f"{label:<14} {len(good):>3}/{args.n:<3} | {fmt(spans['flight_time_s'], 9, '.3f')} {ok['flight_time_s']:>3} "
-            f"{fmt(spans['apex_m'], 11, '.3f')} {ok['apex_m']:>3} {fmt(spans['range_m'], 12, '.3f')} {ok['range_m']:>3} | "
+            f"{label:<14} {len(good):>3}/{args.n:<3} | "
+            f"{fmt(spans['flight_time_s'], 9, '.3f')} {ok['flight_time_s']:>3} "
+            f"{fmt(spans['apex_m'], 11, '.3f')} {ok['apex_m']:>3} "
+            f"{fmt(spans['range_m'], 12, '.3f')} {ok['range_m']:>3} | "
             f"{fmt(means['flight_time_s'], 9, '.3f')} {fmt(means['apex_m'], 11, '.3f')} "
             f"{fmt(means['range_m'], 12, '.3f')} | "
             f"{fmt(dt_change[0], 11, '+.1f')} {fmt(dt_change[1], 8, '+.3f')} {fmt(dt_change[2], 8, '+.3f')} | "

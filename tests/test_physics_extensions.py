@@ -791,10 +791,14 @@ def test_branch_update_conserves_momentum_and_only_dissipates():
     branch = rng.uniform(0.0, 500.0, n - 1)
     energy = np.zeros(8)
     m = system.node_mass
-    before = (m * y[ndof + 3::2]).sum(), (m * y[ndof + 4::2]).sum(), 0.5 * (m * (y[ndof + 3::2] ** 2 + y[ndof + 4::2] ** 2)).sum()
+    def momentum_and_kinetic_energy():
+        vx, vy = y[ndof + 3::2], y[ndof + 4::2]
+        return (m * vx).sum(), (m * vy).sum(), 0.5 * (m * (vx**2 + vy**2)).sum()
+
+    before = momentum_and_kinetic_energy()
     relax_branches(model, y, kind, 1e-4, branch, energy, np.empty((n, 2, 2)), np.empty((n - 1, 2, 2)),
                    np.empty((n - 1, 2, 2)), np.empty((n, 2)))
-    after = (m * y[ndof + 3::2]).sum(), (m * y[ndof + 4::2]).sum(), 0.5 * (m * (y[ndof + 3::2] ** 2 + y[ndof + 4::2] ** 2)).sum()
+    after = momentum_and_kinetic_energy()
     assert after[0] == pytest.approx(before[0], abs=1e-9 * abs(before[2]) ** 0.5)
     assert after[1] == pytest.approx(before[1], abs=1e-9 * abs(before[2]) ** 0.5)
     assert energy[P_DAMPING] == pytest.approx(after[2] - before[2], rel=1e-12)

@@ -122,7 +122,8 @@ def _convergence(args) -> int:
     config = load_config(args.config, preset=args.preset, overrides=args.set)
     try:
         base, runs, comparisons = convergence_study(
-            config, simulate, args.rel_tol, args.time_tol, progress=lambda name: print(f"running {name} ...", flush=True),
+            config, simulate, args.rel_tol, args.time_tol,
+            progress=lambda name: print(f"running {name} ...", flush=True),
             refinements=args.refinements,
         )
     except SimulationError as err:

@@ -12,10 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rtns.config.schema import SystemConfig
-from rtns.core import integrators
+from rtns.core import integrators, kinds
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
-from rtns.core import kinds
-from rtns.core.kinds import FREE
 from rtns.core.stepping import align_to_output, highest_rate, stable_step
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
@@ -101,8 +99,9 @@ def make_model(config: SystemConfig, system: System) -> Model:
         thrust_times=system.thrust_times,
         thrust_forces=system.thrust_forces,
         ground=(
-            Ground(1.0, ground_stiffness_per_mass(config), 4.0 * math.pi * ground.contact_frequency_hz * ground.damping_ratio,
-                   ground.friction_coefficient, ground.slip_speed_mps)
+            Ground(1.0, ground_stiffness_per_mass(config),
+                   4.0 * math.pi * ground.contact_frequency_hz * ground.damping_ratio, ground.friction_coefficient,
+                   ground.slip_speed_mps)
             if ground else Ground(0.0, 0.0, 0.0, 0.0, 1.0)
         ),
         rail=Rail(rail.length_m, *r.centroid, r.pitch) if rail else Rail(0.0, 0.0, 0.0, 0.0),
@@ -259,7 +258,7 @@ def _largest_free_acceleration(model: Model, y: np.ndarray, kind: np.ndarray, la
     work = integrators.new_work(n, y.size)
     integrators.evaluate(model, 0.0, y, kind, np.zeros(n - 1), np.zeros(n - 1), latches, work.k1, work, 0)
     acc = work.k1[y.size // 2 + ROCKET_DOF:].reshape(n, 2)
-    free = kind == FREE
+    free = kind == kinds.FREE
     return float(np.max(np.hypot(acc[free, 0], acc[free, 1]))) if np.any(free) else 0.0
 
 

@@ -8,8 +8,9 @@ The chain's highest angular frequency is bounded by Gershgorin's theorem on M⁻
 smaller, and ω_g is the ground contact's frequency). The attached tow point moves with the rocket, so its
 mass there is M_d plus the rocket's effective mass at the tail across the axis, 1 / (1/m0 + l0²/J0).
 The material damping's viscoelastic branches are integrated implicitly (rtns.core.damping) and limit
-nothing. With r_max the largest of these rates, an explicit integrator is stable for r·dt below its limit (classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78;
-symplectic Euler: 2); the step is
+nothing. With r_max the largest of these rates, an explicit integrator is stable for r·dt below its limit
+(classical RK4: 2.78 on the real axis, 2.83 on the imaginary one, so 2.78; symplectic Euler and Verlet: 2);
+the step is
 
     dt = safety_factor · limit / r_max        (safety_factor 0.5 by default)
 

@@ -27,7 +27,7 @@ a dashpot of relaxation time τ — with the elastic law, the standard linear so
     dT_b/dt = k·EA·dε/dt − T_b/τ,
 
 added to the law's tension while the element is taut (the total never pushes); rtns.core.damping integrates
-it. Its loss factor tan δ(ω) = k·ωτ / (1 + (1 + k)·ω²τ²) peaks at ω = 1/(τ√(1 + k)) with tan δ = k/(2√(1 + k));
+it. Its loss factor tan δ(ω) = k·ωτ / (1 + (1 + k)·ω²τ²) peaks at ω = 1/(τ√(1 + k)), tan δ = k/(2√(1 + k));
 :func:`maxwell_branch` places that peak, as a damping ratio ζ = tan δ/2, at the reference frequency. Unlike
 a Kelvin–Voigt dashpot (T_d = β·EA·dε/dt), whose stress answers a velocity jump with an unbounded spike
 and whose damping grows without limit with frequency, the branch stiffens by at most k·EA at high frequency:
