@@ -379,18 +379,21 @@ def run_element_forces(model, pos, vel, kind=(kinds.FIXED, kinds.FREE), peak=0.0
 
 def test_the_element_leaving_the_mouth_is_tied_to_the_pile_until_the_line_breaks_away(two_node_model):
     """Latched: an ordinary element of the tie's rest length, its pull capped at the holding force (static
-    friction); unlatched: the payout's hold-back H + λ·v², whatever its length."""
+    friction); unlatched: the payout's hold-back H·min(1, v/v_slip) + λ·v², whatever its length: nothing
+    when the line stops or goes back in."""
     model, _ = two_node_model
     hold, tie, density = 5.0, 0.4, 0.5
-    model = model._replace(mouth=Mouth(0.0, 0.0, hold, tie), linear_density=np.array([density]))
+    slip = 0.05
+    model = model._replace(mouth=Mouth(0.0, 0.0, hold, tie, slip), linear_density=np.array([density]))
     kind = (kinds.FREE, kinds.STOWED)
-    for length, vx in ((0.39, 0.0), (0.4 + 1e-6, 0.0), (0.4 + 1e-5, -3.0), (0.5, 2.0)):
+    for length, vx in ((0.39, 0.0), (0.4 + 1e-6, 0.0), (0.4 + 1e-5, -3.0), (0.5, 2.0), (0.45, 0.02)):
         pos, vel = [[0, 0], [length, 0]], [[-vx, 0], [0, 0]]  # the free node 0 moves away from the pile at vx
         stuck = min(max(EA * (length - tie) / tie, 0.0), hold)
         _, t, _ = run_element_forces(model, pos, vel, kind=kind, latches=(0, 1))
         assert t[0] == pytest.approx(stuck, rel=1e-12, abs=1e-12)
         _, t, _ = run_element_forces(model, pos, vel, kind=kind, latches=(0, 0))
-        assert t[0] == pytest.approx(hold + density * max(vx, 0.0) ** 2, rel=1e-12)
+        v = max(vx, 0.0)
+        assert t[0] == pytest.approx(hold * min(1.0, v / slip) + density * v**2, rel=1e-12, abs=1e-12)
 
 
 def test_element_loop_adds_the_branch_force_while_taut_and_never_pushes(two_node_model):

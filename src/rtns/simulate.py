@@ -106,8 +106,8 @@ def make_model(config: SystemConfig, system: System) -> Model:
         ),
         rail=Rail(rail.length_m, *r.centroid, r.pitch) if rail else Rail(0.0, 0.0, 0.0, 0.0),
         bridle=_bridle(config, system),
-        mouth=Mouth(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length) if stow
-        else Mouth(0.0, 0.0, 0.0, 0.0),
+        mouth=Mouth(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length,
+                    stow.slip_speed_mps) if stow else Mouth(0.0, 0.0, 0.0, 0.0, 1.0),
         viscoelastic=bool(np.any(system.branch_stiffness > 0)),
         sub_stepped=_sub_stepped(config, system),
     )

@@ -257,6 +257,10 @@ class Stowage(Strict):
     mouth_x_m: float
     mouth_y_m: float
     holding_force_N: NonNegative = 0.0
+    slip_speed_mps: Positive = Field(
+        0.05, description="the holding force builds up over this payout speed (regularised Coulomb friction), so "
+        "a line that stops is held, not pulled back into the container",
+    )
     initial_slack_m: NonNegative = Field(
         0.0,
         description="line out of the mouth before launch beyond the straight distance from the tow point "

@@ -52,7 +52,7 @@ POWER_NAMES = ("thrust", "element", "damping", "aerodynamics", "ground", "payout
 Ground = namedtuple("Ground", ["on", "omega2", "damping_rate", "friction", "slip_speed"])  # 1/s², 1/s, -, m/s
 Rail = namedtuple("Rail", ["length", "x0", "y0", "angle"])  # m, m, m, rad; length 0: none
 Bridle = namedtuple("Bridle", ["length", "stiffness", "damping"])  # m, N/m, N·s/m; length 0: rigid tow
-Mouth = namedtuple("Mouth", ["x", "y", "holding_force", "tie_length"])  # m, m, N, m (the line out at t = 0)
+Mouth = namedtuple("Mouth", ["x", "y", "holding_force", "tie_length", "slip_speed"])  # m, m, N, m, m/s
 
 # Constant model data for the kernels; arrays are read-only by convention.
 Model = namedtuple(
@@ -84,11 +84,20 @@ Model = namedtuple(
         "ground",  # Ground: (on, ω², 2ζω, μ, v_reg)
         "rail",  # Rail
         "bridle",  # Bridle
-        "mouth",  # Mouth
+        "mouth",  # Mouth (tie_length: the line out of it at t = 0)
         "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
         "sub_stepped",  # (n-1,) bool: the element's elastic force is sub-stepped (rtns.core.integrators)
     ],
 )
+
+
+@njit(cache=True, inline="always")
+def hold_back(model, e, speed):
+    """The payout's pull on the last free node (element e leaving the mouth, the line leaving at ``speed``):
+    the pile's friction, regularised Coulomb H·min(1, v/v_slip) so that a line that stops is not pulled back
+    in, plus λ·v², the momentum flux into the paid-out material."""
+    v = max(speed, 0.0)
+    return model.mouth.holding_force * min(1.0, v / model.mouth.slip_speed) + model.linear_density[e] * v * v
 
 
 @njit(cache=True)
@@ -127,7 +136,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             # payout through the mouth: only the hold-back acts, the holding force plus λ·v_p², with v_p the
             # free node's speed away from the mouth (the stowed node is at rest). Within a step the free node
             # may overshoot the rest length before the node enters; that stretch is not the rope's.
-            t = model.mouth.holding_force + model.linear_density[e] * max(ldot, 0.0) ** 2
+            t = hold_back(model, e, ldot)
             power[P_PAYOUT] -= t * ldot
         else:
             row = model.law_params

@@ -17,7 +17,7 @@ from numba import njit
 
 from rtns.core.damping import relax_branches
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, tail_point,
+    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 from rtns.physics.tension import energy_at_peak, loading_strain
@@ -73,7 +73,7 @@ def project_tow_point(model, y):
 def pay_out(model, t, y, kind, peak, release_time, energy):
     """Release the first stowed node once the free line reaches it. It enters moving with the line's speed
     away from the mouth, and so far from the last free node that their element already carries the
-    hold-back the last free node felt (holding force + λ·v²): the force along the line is continuous
+    hold-back the last free node felt (rtns.core.equations.hold_back): the force along the line is continuous
     through the release, and the new node starts in balance instead of ringing the line with a jolt.
     Returns True if any entered."""
     ndof = y.size // 2
@@ -90,8 +90,8 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
         speed = max(0.0, y[ndof + a] * wx + y[ndof + a + 1] * wy)
         row = model.law_params
         params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
-        hold_back = model.mouth.holding_force + model.linear_density[e] * speed * speed
-        strain = loading_strain(model.law_id[e], params, model.axial_stiffness[e], hold_back)
+        pull = hold_back(model, e, speed)
+        strain = loading_strain(model.law_id[e], params, model.axial_stiffness[e], pull)
         length = model.rest_length[e] * (1.0 + strain)
         if d < length:
             continue
