@@ -26,7 +26,7 @@ import rtns
 from rtns.config.loading import apply_overrides, preset_path, read_toml
 from rtns.core import equations, kinds
 from rtns.simulate import initial_state, make_model
-from rtns.system import assembly, statics
+from rtns.system import statics
 from rtns.system.assembly import build_system, statics_forces
 
 KERNEL_TOLERANCE = 1e-6  # m/s², on every FREE node at t = 0
