@@ -754,6 +754,18 @@ def test_a_stowed_bar_enters_at_rest_and_momentum_is_conserved(levels):
     assert v_bar[later, 0].mean() == pytest.approx(ds.rocket_vx.values[later].mean(), rel=0.05)
 
 
+def test_a_net_paid_out_needs_no_container_and_its_bars_wait_in_the_pile():
+    from rtns.config.loading import preset_path, read_toml
+
+    data = read_toml(preset_path("prototype"))
+    del data["container"]
+    system = rtns.build_system(rtns.load_config(data))
+    assert np.all(system.node_kind[system.bar_nodes] == kinds.STOWED)
+    data["stowage"]["sections"] = ["wire_rope", "front_transition"]  # the net's bars on rails need rails
+    with pytest.raises(rtns.ConfigError, match="container"):
+        rtns.load_config(data)
+
+
 def test_bar_grading_halves_the_segments_towards_each_bar_and_keeps_lengths_and_masses():
     system = rtns.build_system(payout_with_bars_config(levels=3))
     rest = system.rest_length

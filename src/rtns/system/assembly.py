@@ -205,8 +205,7 @@ def _check_anchors_above_ground(config: SystemConfig) -> None:
     else:
         if config.fixing_point.y_m < 0:
             below.append(("fixing_point.y_m", config.fixing_point.y_m, "the fixing point"))
-        bars = any(s.supporting_bar_mass_kg is not None for s in config.sections)
-        if bars and config.release.hold_supporting_bars and config.container.rail_height_m < 0:
+        if config.container is not None and config.release.hold_supporting_bars and config.container.rail_height_m < 0:
             below.append(("container.rail_height_m", config.container.rail_height_m, "the supporting bars' rails"))
         if config.stowage is not None and config.stowage.mouth_y_m < 0:
             below.append(("stowage.mouth_y_m", config.stowage.mouth_y_m, "the container mouth"))
