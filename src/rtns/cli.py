@@ -76,6 +76,8 @@ def _overrides(args) -> list[str]:
         items += ["numerics.integrator=rk4", "numerics.dt_s=1e-6", "numerics.sub_stepped_sections=[]"]
     if args.integrator:
         items.append(f"numerics.integrator={args.integrator}")
+        if args.integrator != "verlet":  # only Verlet sub-steps sections
+            items.append("numerics.sub_stepped_sections=[]")
     if args.dt is not None:
         items.append(f"numerics.dt_s={args.dt!r}")
     if args.t_end is not None:

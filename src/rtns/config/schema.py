@@ -347,7 +347,10 @@ class SystemConfig(Strict):
             if sub not in names:
                 raise ValueError(f"numerics.sub_stepped_sections: no section named {sub!r} (sections: {names})")
         if self.numerics.sub_stepped_sections and self.numerics.integrator != "verlet":
-            raise ValueError("numerics.sub_stepped_sections: only the verlet integrator sub-steps sections")
+            raise ValueError(
+                f"numerics.sub_stepped_sections: only the verlet integrator sub-steps sections, not "
+                f"{self.numerics.integrator!r}; set it to [] or numerics.integrator to \"verlet\""
+            )
         for held in self.release.held_sections:
             if held not in names:
                 raise ValueError(f"release.held_sections: no section named {held!r} (sections: {names})")
