@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 import rtns
-from rtns.analysis.convergence import compare, convergence_study, variants
+from rtns.analysis.convergence import compare, convergence_study, halved, variants
 from rtns.cli import main
 
 
@@ -78,4 +78,17 @@ def test_prototype_flight_converges_in_the_time_step():
         rtns.load_config(preset="prototype", overrides=[f"numerics.dt_s={base['dt_s'] / 2!r}"])
     ).summary()
     comparisons = compare(base, {"dt/2": half})
+    assert all(c.passed for c in comparisons), [(c.key, c.change) for c in comparisons if not c.passed]
+
+
+@pytest.mark.slow
+def test_prototype_flight_converges_in_the_mesh():
+    """A whole prototype flight and the same with every segment halved: flight time and first bar within
+    5 ms, range and apex within 0.5 % (measured: 3.2 ms, 0.00 ms, 0.19 %, 0.18 %). It fails with the bars'
+    grading off (18 ms, 1.1 %) and with the bars on rails (1.2 s), as it did with Kelvin-Voigt damping
+    (docs/modelling-log.md, 2026-12-15)."""
+    config = rtns.load_config(preset="prototype")
+    base = rtns.simulate(config).summary()
+    refined = rtns.simulate(halved(config)).summary()
+    comparisons = compare(base, {"segment/2": refined})
     assert all(c.passed for c in comparisons), [(c.key, c.change) for c in comparisons if not c.passed]
