@@ -1038,31 +1038,3 @@ def _failure(chain: _Chain, outcome: _Outcome, offset: int, element_names) -> st
         f"({float(acc.max()):.3g} m/s²) after {outcome.iterations} iterations; a span on very few segments "
         "is the usual cause: use a finer mesh (mesh.segment_length_m)"
     )
-
-
-# --- kept for callers of the linear-law helpers -----------------------------------------------------------------
-
-
-def element_forces(position, rest_lengths, stiffness, toe=None):
-    """Tension, unit vector and length of each element of a chain (element k joins nodes k, k+1), on the
-    loading curve (``toe`` ε_t of the memory law; default linear)."""
-    d = np.diff(position, axis=0)
-    length = np.hypot(d[:, 0], d[:, 1])
-    unit = np.divide(d, length[:, None], out=np.zeros_like(d), where=length[:, None] > 0)
-    toe = np.zeros(rest_lengths.size) if toe is None else toe
-    tension, _ = loading_tension((length - rest_lengths) / rest_lengths, stiffness, toe)
-    return tension, unit, length
-
-
-def force_residual(position, masses, rest_lengths, stiffness, gravity, ground=0.0, toe=None):
-    """Net static force on every node: tensions plus weight (eq. 43 with q̇ = q̈ = 0), plus the ground's
-    penalty support m·ω_g²·(−y) below y = 0 when ``ground`` = ω_g² > 0."""
-    tension, unit, _ = element_forces(position, rest_lengths, stiffness, toe)
-    force = np.zeros_like(position)
-    force[:, 1] -= masses * gravity
-    if ground > 0:
-        force[:, 1] += masses * ground * np.maximum(-position[:, 1], 0.0)
-    pull = tension[:, None] * unit
-    force[:-1] += pull
-    force[1:] -= pull
-    return force
