@@ -2,8 +2,10 @@
 
 One interface for every law: the configuration's law becomes an integer id and a row of parameters
 (:func:`law_arrays`); the kernel :func:`tension` maps (strain, strain rate, peak strain) to the elastic
-tension and :func:`stored_energy` gives the energy the element would return on unloading. A new law adds an
-id, its parameter row and one branch in each.
+tension and :func:`stored_energy` gives the energy the element would return on unloading; the first-loading
+curve over arrays (:func:`loading_tension` with its slope, :func:`loading_energy`, :func:`loading_strains`)
+is what the draped state balances (rtns.system.statics). A new law adds an id, its parameter row and one
+branch in each.
 
 Laws:
 
@@ -27,8 +29,8 @@ a dashpot of relaxation time τ — with the elastic law, the standard linear so
     dT_b/dt = k·EA·dε/dt − T_b/τ,
 
 added to the law's tension while the element is taut (the total never pushes); rtns.core.damping integrates
-it. Its loss factor tan δ(ω) = k·ωτ / (1 + (1 + k)·ω²τ²) peaks at ω = 1/(τ√(1 + k)), tan δ = k/(2√(1 + k));
-:func:`maxwell_branch` places that peak, as a damping ratio ζ = tan δ/2, at the reference frequency. Unlike
+it. Its loss factor tan δ(ω) = k·ωτ / (1 + (1 + k)·ω²τ²) peaks at ω = 1/(τ√(1 + k)), where
+tan δ = k/(2√(1 + k)); :func:`maxwell_branch` places that peak, as a damping ratio ζ = tan δ/2, at the reference frequency. Unlike
 a Kelvin–Voigt dashpot (T_d = β·EA·dε/dt), whose stress answers a velocity jump with an unbounded spike
 and whose damping grows without limit with frequency, the branch stiffens by at most k·EA at high frequency:
 a bar's snatch stays a finite, mesh-independent pulse (docs/modelling-log.md, 2026-12-15).
@@ -138,6 +140,37 @@ def energy_at_peak(law_id, params, axial_stiffness, rest_length, strain):
     return 0.5 * axial_stiffness * strain * strain * rest_length
 
 
+# first loading (the backbone without memory) over arrays of elements: the draped state's law and tangent
+# (rtns.system.statics) and the energy account
+
+
+def loading_tension(strain, stiffness, toe):
+    """T(ε) and dT/dε on first loading: 0 while slack, EA·ε²/(2ε_t) on the toe, EA·(ε − ε_t/2) beyond."""
+    strain = np.asarray(strain, float)
+    safe_toe = np.where(toe > 0, toe, 1.0)
+    on_toe = strain < toe
+    taut = strain > 0
+    force = np.where(on_toe, stiffness * strain * strain / (2.0 * safe_toe), stiffness * (strain - 0.5 * toe))
+    slope = np.where(on_toe, stiffness * strain / safe_toe, stiffness)
+    return np.where(taut, force, 0.0), np.where(taut, slope, 0.0)
+
+
+def loading_energy(strain, stiffness, toe, rest_length):
+    """Elastic energy l0·∫T dε stored on first loading (J)."""
+    strain = np.asarray(strain, float)
+    safe_toe = np.where(toe > 0, toe, 1.0)
+    toe_part = stiffness * strain**3 / (6.0 * safe_toe)
+    beyond = stiffness * (toe**2 / 6.0 + 0.5 * (strain**2 - toe**2) - 0.5 * toe * (strain - toe))
+    return rest_length * np.where(strain > 0, np.where(strain < toe, toe_part, beyond), 0.0)
+
+
+def loading_strains(force, stiffness, toe):
+    """Inverse of :func:`loading_tension` for T ≥ 0 (:func:`loading_strain` over arrays)."""
+    force = np.maximum(np.asarray(force, float), 0.0)
+    on_toe = force < 0.5 * stiffness * toe
+    return np.where(on_toe, np.sqrt(2.0 * toe * force / stiffness), force / stiffness + 0.5 * toe)
+
+
 def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_strain):
     """Energy (J) each element would give back on unloading to slack (arrays over elements).
 
@@ -153,7 +186,7 @@ def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_str
         eps = strain[memory]
         peak = np.maximum(peak_strain[memory], eps)
         toe, a, ea = p[:, 0], p[:, 1], axial_stiffness[memory]
-        t_peak = np.where(peak < toe, ea * peak**2 / (2.0 * np.maximum(toe, 1e-300)), ea * (peak - 0.5 * toe))
+        t_peak, _ = loading_tension(peak, ea, toe)
         ratio = np.divide(eps, peak, out=np.zeros_like(eps), where=peak > 0)
         area = np.array([unloading_area(r, ak) for r, ak in zip(ratio, a)])
         energy[memory] = rest_length[memory] * t_peak * peak * (1.0 + a) * area

@@ -60,7 +60,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS
+from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, loading_energy, loading_strains, loading_tension
 
 FOLDED = 1e-9  # an element shorter than this fraction of its rest length has no direction: no force (kernel rule)
 
@@ -92,33 +92,6 @@ def toe_strains(law_id, law_params, n_elements: int) -> np.ndarray:
     if np.any(unknown):
         raise StaticsError(f"tension law id {int(law_id[unknown][0])} has no loading curve in statics")
     return np.where(law_id == MEMORY, np.asarray(law_params, float)[:, 0], 0.0)
-
-
-def loading_tension(strain, stiffness, toe):
-    """T(ε) and dT/dε on first loading: 0 while slack, EA·ε²/(2ε_t) on the toe, EA·(ε − ε_t/2) beyond."""
-    strain = np.asarray(strain, float)
-    safe_toe = np.where(toe > 0, toe, 1.0)
-    on_toe = strain < toe
-    taut = strain > 0
-    force = np.where(on_toe, stiffness * strain * strain / (2.0 * safe_toe), stiffness * (strain - 0.5 * toe))
-    slope = np.where(on_toe, stiffness * strain / safe_toe, stiffness)
-    return np.where(taut, force, 0.0), np.where(taut, slope, 0.0)
-
-
-def loading_energy(strain, stiffness, toe, rest_length):
-    """Elastic energy l0·∫T dε stored on first loading (J)."""
-    strain = np.asarray(strain, float)
-    safe_toe = np.where(toe > 0, toe, 1.0)
-    toe_part = stiffness * strain**3 / (6.0 * safe_toe)
-    beyond = stiffness * (toe**2 / 6.0 + 0.5 * (strain**2 - toe**2) - 0.5 * toe * (strain - toe))
-    return rest_length * np.where(strain > 0, np.where(strain < toe, toe_part, beyond), 0.0)
-
-
-def loading_strain(force, stiffness, toe):
-    """Inverse of :func:`loading_tension` for T ≥ 0 (vectorised rtns.physics.tension.loading_strain)."""
-    force = np.maximum(np.asarray(force, float), 0.0)
-    on_toe = force < 0.5 * stiffness * toe
-    return np.where(on_toe, np.sqrt(2.0 * toe * force / stiffness), force / stiffness + 0.5 * toe)
 
 
 # --- the chain and its forces ---------------------------------------------------------------------------------
@@ -588,7 +561,7 @@ def shoot_span(start, masses, rest_lengths, stiffness, gravity, horizontal, vert
     toe = np.zeros(n_seg) if toe is None else toe
     vertical = vertical0 + gravity * np.concatenate(([0.0], np.cumsum(masses)))[:n_seg]
     magnitude = np.hypot(horizontal, vertical)
-    length = rest_lengths * (1.0 + loading_strain(magnitude, stiffness, toe))
+    length = rest_lengths * (1.0 + loading_strains(magnitude, stiffness, toe))
     safe = np.where(magnitude > 0, magnitude, 1.0)
     steps = np.column_stack((horizontal * length / safe, np.where(magnitude > 0, vertical / safe, 0.0) * length))
     return start + np.vstack((np.zeros(2), np.cumsum(steps, axis=0))), magnitude
@@ -711,10 +684,10 @@ def _vertical_hangs(start, end, masses, rest_lengths, stiffness, toe, gravity):
         left = np.arange(k)  # interior nodes hanging from the start: segments 0..k-1 above them
         right = np.arange(k, m)  # from the end: segment i+1 above interior node i
         carried = gravity * np.cumsum(masses[left][::-1])[::-1]
-        seg = rest_lengths[left] * (1.0 + loading_strain(carried, stiffness[left], toe[left]))
+        seg = rest_lengths[left] * (1.0 + loading_strains(carried, stiffness[left], toe[left]))
         y_left = start[1] - np.cumsum(seg)
         carried = gravity * np.cumsum(masses[right])
-        seg = rest_lengths[right + 1] * (1.0 + loading_strain(carried, stiffness[right + 1], toe[right + 1]))
+        seg = rest_lengths[right + 1] * (1.0 + loading_strains(carried, stiffness[right + 1], toe[right + 1]))
         y_right = end[1] - np.cumsum(seg[::-1])[::-1]
         low_left = np.array([start[0], y_left[-1]]) if k > 0 else start
         low_right = np.array([end[0], y_right[0]]) if k < m else end
@@ -752,7 +725,7 @@ def _on_the_ground(start, end, masses, rest_lengths, stiffness, toe, gravity, gr
         hang_a = np.flatnonzero(down_a)  # nodes 1..k: segments 0..k-1 above them
         if hang_a.size:
             carried = gravity * np.cumsum(masses[hang_a][::-1])[::-1]
-            seg = rest_lengths[: hang_a.size] * (1.0 + loading_strain(carried, stiffness[: hang_a.size],
+            seg = rest_lengths[: hang_a.size] * (1.0 + loading_strains(carried, stiffness[: hang_a.size],
                                                                        toe[: hang_a.size]))
             x[hang_a], y[hang_a] = start[0], start[1] - np.cumsum(seg)
         hang_b = np.flatnonzero(down_b)[::-1]  # from the node next to B downwards
@@ -760,7 +733,7 @@ def _on_the_ground(start, end, masses, rest_lengths, stiffness, toe, gravity, gr
             carried = gravity * np.cumsum(masses[hang_b][::-1])[::-1]
             k = rest_lengths.size
             segs = np.arange(k - 1, k - 1 - hang_b.size, -1)
-            seg = rest_lengths[segs] * (1.0 + loading_strain(carried, stiffness[segs], toe[segs]))
+            seg = rest_lengths[segs] * (1.0 + loading_strains(carried, stiffness[segs], toe[segs]))
             x[hang_b], y[hang_b] = end[0], end[1] - np.cumsum(seg)
         lying = ~(down_a | down_b) | (y < 0.0)
         if np.any(lying):
