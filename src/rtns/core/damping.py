@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rtns.core.equations import FAST_MATH, P_DAMPING, ROCKET_DOF
-from rtns.core.kinds import FREE, STOWED
+from rtns.core.equations import FAST_MATH, P_DAMPING, ROCKET_DOF, leaves_mouth
+from rtns.core.kinds import FREE
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -53,7 +53,7 @@ def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs):
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
         length = np.sqrt(dx * dx + dy * dy)
-        if kb <= 0.0 or length <= model.rest_length[e] or (kind[e + 1] == STOWED and kind[e] != STOWED):
+        if kb <= 0.0 or length <= model.rest_length[e] or leaves_mouth(kind, e):
             branch[e] = 0.0
             continue
         ux, uy = dx / length, dy / length
@@ -95,7 +95,7 @@ def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs):
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
         length = np.sqrt(dx * dx + dy * dy)
-        if length <= model.rest_length[e] or (kind[e + 1] == STOWED and kind[e] != STOWED):
+        if length <= model.rest_length[e] or leaves_mouth(kind, e):
             continue
         ldot = ((y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy) / length
         branch[e] = (branch[e] + model.branch_stiffness[e] * h * ldot) / (1.0 + h / model.branch_time[e])

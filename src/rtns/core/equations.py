@@ -92,6 +92,12 @@ Model = namedtuple(
 
 
 @njit(cache=True, inline="always")
+def leaves_mouth(kind, e):
+    """Whether element e leaves the container mouth: its first node out of the pile, its second still in it."""
+    return kind[e + 1] == STOWED and kind[e] != STOWED
+
+
+@njit(cache=True, inline="always")
 def hold_back(model, e, speed):
     """The payout's pull on the last free node (element e leaving the mouth, the line leaving at ``speed``):
     the pile's friction, regularised Coulomb H·min(1, v/v_slip) so that a line that stops is not pulled back
@@ -131,7 +137,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
         ux, uy = dx / length, dy / length
         dvx, dvy = vel[e + 1, 0] - vel[e, 0], vel[e + 1, 1] - vel[e, 1]
         ldot = dvx * ux + dvy * uy
-        leaving = kind[e + 1] == STOWED and kind[e] != STOWED  # the element at the container mouth
+        leaving = leaves_mouth(kind, e)
         if leaving and latches[MOUTH_LATCH] == 0:
             # payout through the mouth: only the hold-back acts, the holding force plus λ·v_p², with v_p the
             # free node's speed away from the mouth (the stowed node is at rest). Within a step the free node

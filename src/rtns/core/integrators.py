@@ -17,9 +17,10 @@ from numba import njit
 
 from rtns.core.damping import relax_branches
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, tail_point,
+    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, leaves_mouth,
+    tail_point,
 )
-from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
+from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain
 
 RK4 = 0
@@ -79,7 +80,7 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
     ndof = y.size // 2
     entered = False
     for e in range(kind.size - 1):
-        if kind[e + 1] != STOWED or kind[e] == STOWED:
+        if not leaves_mouth(kind, e):
             continue
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         wx, wy = y[a] - y[b], y[a + 1] - y[b + 1]
@@ -221,7 +222,7 @@ def _break_away(model, t, kind, tension, latches, track):
     holding force; until then that element is an ordinary one tied to the pile, its pull capped there
     (rtns.core.equations.element_forces). Returns True if it did."""
     for e in range(kind.size - 1):
-        if kind[e + 1] == STOWED and kind[e] != STOWED and tension[e] >= model.mouth.holding_force:
+        if leaves_mouth(kind, e) and tension[e] >= model.mouth.holding_force:
             latches[MOUTH_LATCH] = 0
             track[BREAK_T] = t
             return True

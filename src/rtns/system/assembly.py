@@ -159,8 +159,13 @@ def _statics_problem(config: SystemConfig, kind, law_id, law_params, rocket: Roc
 def _tied_rest_length(kind: np.ndarray, rest_length: np.ndarray, tie: float) -> np.ndarray:
     """Rest lengths at t = 0, the element leaving the container mouth holding only the line out of it."""
     rest = rest_length.copy()
-    rest[(kind[1:] == kinds.STOWED) & (kind[:-1] != kinds.STOWED)] = tie
+    rest[_leaving_mouth(kind)] = tie
     return rest
+
+
+def _leaving_mouth(kind: np.ndarray) -> np.ndarray:
+    """Mask of the elements leaving the container mouth (rtns.core.equations.leaves_mouth, over arrays)."""
+    return (kind[1:] == kinds.STOWED) & (kind[:-1] != kinds.STOWED)
 
 
 def _draped_state(config: SystemConfig, parts: dict, rocket: RocketBody | None):
@@ -179,8 +184,7 @@ def _draped_state(config: SystemConfig, parts: dict, rocket: RocketBody | None):
         )
     except StaticsError as err:
         raise ConfigError(f"initial draped state (eq. 43): {err}") from None
-    leaving = np.flatnonzero((parts["node_kind"][1:] == kinds.STOWED) & (parts["node_kind"][:-1] != kinds.STOWED))
-    for e in leaving:
+    for e in np.flatnonzero(_leaving_mouth(parts["node_kind"])):
         pull = float(solution.tension[e])
         if pull > config.stowage.holding_force_N:
             raise ConfigError(
