@@ -812,7 +812,7 @@ def test_branch_update_conserves_momentum_and_only_dissipates():
 
     before = momentum_and_kinetic_energy()
     relax_branches(model, y, kind, 1e-4, branch, energy, np.empty((n, 2, 2)), np.empty((n - 1, 2, 2)),
-                   np.empty((n - 1, 2, 2)), np.empty((n, 2)))
+                   np.empty((n - 1, 2, 2)), np.empty((n, 2)), np.empty((n - 1, 2)))
     after = momentum_and_kinetic_energy()
     assert after[0] == pytest.approx(before[0], abs=1e-9 * abs(before[2]) ** 0.5)
     assert after[1] == pytest.approx(before[1], abs=1e-9 * abs(before[2]) ** 0.5)

@@ -30,11 +30,12 @@ from rtns.core.kinds import FREE
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs):
+def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs, unit):
     """Backward-Euler step of length h of the branches ``branch`` and the node velocities of y, in place.
 
-    ``diag`` (n, 2, 2), ``upper`` and ``lower`` (n − 1, 2, 2) and ``rhs`` (n, 2) are work arrays: row i of the
-    block system has diag[i] at column i, upper[i] at column i + 1 and lower[i − 1] at column i − 1."""
+    ``diag`` (n, 2, 2), ``upper`` and ``lower`` (n − 1, 2, 2), ``rhs`` (n, 2) and ``unit`` (n − 1, 2) are work
+    arrays: row i of the block system has diag[i] at column i, upper[i] at column i + 1 and lower[i − 1] at
+    column i − 1; unit[e] is the direction of a loaded branch's element (zero for the others)."""
     n = model.node_mass.size
     ndof = y.size // 2
     for i in range(n):
@@ -55,8 +56,10 @@ def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs):
         length = np.sqrt(dx * dx + dy * dy)
         if kb <= 0.0 or length <= model.rest_length[e] or leaves_mouth(kind, e):
             branch[e] = 0.0
+            unit[e, 0], unit[e, 1] = 0.0, 0.0
             continue
         ux, uy = dx / length, dy / length
+        unit[e, 0], unit[e, 1] = ux, uy
         relax = 1.0 / (1.0 + h / model.branch_time[e])
         k = h * h * relax * kb
         kxx, kxy, kyy = k * ux * ux, k * ux * uy, k * uy * uy
@@ -90,14 +93,11 @@ def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs):
             kinetic_after += 0.5 * model.node_mass[i] * (y[j] * y[j] + y[j + 1] * y[j + 1])
     energy[P_DAMPING] += kinetic_after - kinetic_before
     for e in range(n - 1):
-        if branch[e] == 0.0 and model.branch_stiffness[e] <= 0.0:
+        ux, uy = unit[e, 0], unit[e, 1]
+        if ux == 0.0 and uy == 0.0:
             continue
-        a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
-        dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
-        length = np.sqrt(dx * dx + dy * dy)
-        if length <= model.rest_length[e] or leaves_mouth(kind, e):
-            continue
-        ldot = ((y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy) / length
+        a, b = ndof + ROCKET_DOF + 2 * e, ndof + ROCKET_DOF + 2 * (e + 1)
+        ldot = (y[b] - y[a]) * ux + (y[b + 1] - y[a + 1]) * uy
         branch[e] = (branch[e] + model.branch_stiffness[e] * h * ldot) / (1.0 + h / model.branch_time[e])
 
 
