@@ -343,17 +343,16 @@ class SystemConfig(Strict):
         names = [s.name for s in self.sections]
         if len(set(names)) != len(names):
             raise ValueError(f"sections: names must be unique, got {names}")
-        for sub in self.numerics.sub_stepped_sections:
-            if sub not in names:
-                raise ValueError(f"numerics.sub_stepped_sections: no section named {sub!r} (sections: {names})")
+        for path, listed in (("release.held_sections", self.release.held_sections),
+                             ("numerics.sub_stepped_sections", self.numerics.sub_stepped_sections)):
+            for name in listed:
+                if name not in names:
+                    raise ValueError(f"{path}: no section named {name!r} (sections: {names})")
         if self.numerics.sub_stepped_sections and self.numerics.integrator != "verlet":
             raise ValueError(
                 f"numerics.sub_stepped_sections: only the verlet integrator sub-steps sections, not "
                 f"{self.numerics.integrator!r}; set it to [] or numerics.integrator to \"verlet\""
             )
-        for held in self.release.held_sections:
-            if held not in names:
-                raise ValueError(f"release.held_sections: no section named {held!r} (sections: {names})")
         stowed = set(self.stowage.sections) if self.stowage else set()
         on_rails = [s.name for s in self.sections if s.supporting_bar_mass_kg is not None and s.name not in stowed]
         if on_rails and self.container is None:
