@@ -9,7 +9,7 @@ the branches and the node velocities are advanced together by backward Euler ove
 
 with u_e the element's direction at the end of the step. Eliminating T_b⁺ leaves
 
-    (M + h·C) v⁺ = M v − h·Σ_e (1 − a)·T_b·(±u_e),   C = Σ_e a·k_b·h·(u_e u_eᵀ between nodes e, e + 1),
+    (M + h·C) v⁺ = M v − h·Σ_e (1 − a)·T_b·(±u_e),   C = Σ_e a·k_b·h·(u_e u_eᵀ between e, e + 1),
 
 block tridiagonal along the chain (2 × 2 blocks): one block-Thomas sweep, O(n). Backward Euler is L-stable,
 so the branches' stiff mesh modes never limit the step; it is first order in h in the branch force (RK4's

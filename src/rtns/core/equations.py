@@ -92,6 +92,13 @@ Model = namedtuple(
 
 
 @njit(cache=True, inline="always")
+def law_params(model, e):
+    """Element e's law parameters as a tuple of scalars (what rtns.physics.tension's kernels take)."""
+    row = model.law_params
+    return (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
+
+
+@njit(cache=True, inline="always")
 def leaves_mouth(kind, e):
     """Whether element e leaves the container mouth: its first node out of the pile, its second still in it."""
     return kind[e + 1] == STOWED and kind[e] != STOWED
@@ -145,8 +152,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             t = hold_back(model, e, ldot)
             power[P_PAYOUT] -= t * ldot
         else:
-            row = model.law_params
-            params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
+            params = law_params(model, e)
             ea = model.axial_stiffness[e]
             if leaving:
                 # stuck in the container: the line out of the mouth tied to the pile, whose friction holds at
@@ -212,8 +218,7 @@ def fast_accelerations(model, y, kind, peak, out):
         if length <= l0:
             continue
         ldot = ((y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy) / length
-        row = model.law_params
-        t = tension(model.law_id[e], (row[e, 0], row[e, 1], row[e, 2], row[e, 3]), model.axial_stiffness[e],
+        t = tension(model.law_id[e], law_params(model, e), model.axial_stiffness[e],
                     (length - l0) / l0, ldot / l0, peak[e])
         power += t * ldot
         fx, fy = t * dx / length, t * dy / length

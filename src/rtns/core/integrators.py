@@ -17,7 +17,7 @@ from numba import njit
 
 from rtns.core.damping import relax_branches
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, leaves_mouth,
+    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, law_params, leaves_mouth,
     tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
@@ -89,8 +89,7 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
             continue
         wx, wy = wx / d, wy / d
         speed = max(0.0, y[ndof + a] * wx + y[ndof + a + 1] * wy)
-        row = model.law_params
-        params = (row[e, 0], row[e, 1], row[e, 2], row[e, 3])
+        params = law_params(model, e)
         pull = hold_back(model, e, speed)
         strain = loading_strain(model.law_id[e], params, model.axial_stiffness[e], pull)
         length = model.rest_length[e] * (1.0 + strain)
