@@ -19,15 +19,15 @@ def preset_error(*overrides: str) -> str:
 @pytest.mark.parametrize(
     ("override", "field", "reason"),
     [
-        ("rocket.mass_kg=-4", "rocket.mass_kg", "greater than 0"),
+        ("rocket.mass_kg=-4", "rocket.mass_kg", "≥ 0.001"),
         ("rocket.mass_kg=nan", "rocket.mass_kg", "finite"),
-        ("sections.net.length_m=0", "sections.2.length_m", "greater than 0"),
-        ("sections.wire_rope.modulus_GPa=-1", "sections.0.modulus_GPa", "greater than 0"),
-        ("sections.net.supporting_bar_mass_kg=-1", "sections.2.supporting_bar_mass_kg", "greater than or equal"),
-        ("rocket.launch_angle_deg=95", "rocket.launch_angle_deg", "less than 90"),
+        ("sections.net.length_m=0", "sections.2.length_m", "> 0"),
+        ("sections.wire_rope.modulus_GPa=-1", "sections.0.modulus_GPa", "> 0"),
+        ("sections.net.supporting_bar_mass_kg=-1", "sections.2.supporting_bar_mass_kg", "≥ 0"),
+        ("rocket.launch_angle_deg=95", "rocket.launch_angle_deg", "< 90"),
         ("rocket.colour=1", "rocket.colour", "Extra inputs"),
         ("numerics.integrator=euler", "numerics.integrator", "rk4"),
-        ("sections.net.tension_law.hysteresis_coefficient=1.5", "hysteresis_coefficient", "less than or equal"),
+        ("sections.net.tension_law.hysteresis_coefficient=1.5", "hysteresis_coefficient", "≤ 1"),
         ("release.held_sections=['nowhere']", "release.held_sections", "no section named"),
     ],
 )

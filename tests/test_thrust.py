@@ -35,7 +35,7 @@ def test_csv_with_header_and_comments(tmp_path):
 @pytest.mark.parametrize(
     ("text", "reason"),
     [("0,1\n", "at least two points"), ("0,1\n0.2,-1\n", "must not be negative"),
-     ("0,1\n0.2,1\n0.1,1\n", "never decrease"), ("0,1\n0.1,x\n", "expected 'time_s, thrust_N'")],
+     ("0,1\n0.2,1\n0.1,1\n", "never decrease"), ("0,1\n0.1,x\n", "expected two numbers 'time_s, thrust_N'")],
 )
 def test_bad_csv_is_refused_with_the_reason(tmp_path, text, reason):
     path = tmp_path / "bad.csv"

@@ -12,6 +12,7 @@ from typing import Any, Iterable
 from pydantic import ValidationError
 
 from rtns.config.schema import SystemConfig
+from rtns.config.text import read_text
 
 
 class ConfigError(ValueError):
@@ -40,10 +41,9 @@ def preset_path(name: str) -> Path:
 
 def read_toml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"configuration file not found: {path}")
+    text = read_text(path, ConfigError)
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"{path}: not valid TOML: {err}") from None
 
@@ -101,16 +101,28 @@ def _list_index(items: list, key: str, where: str) -> int:
     raise ConfigError(f"--set: {where}: no entry named {key!r} (have {names})")
 
 
+_BOUNDS = {"greater_than": ">", "greater_than_equal": "≥", "less_than": "<", "less_than_equal": "≤"}
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return repr(value)
+    return f"{value:.6g}"  # 1e300 as 1e+300, not as 301 digits
+
+
 def format_validation_error(err: ValidationError) -> str:
     lines = []
     for e in err.errors():
-        where = ".".join(str(part) for part in e["loc"] if not str(part).startswith("function-")) or "config"
+        where = ".".join(str(part) for part in e["loc"] if not str(part).startswith("function-"))
         message = e["msg"].removeprefix("Value error, ")
+        if e["type"] in _BOUNDS:
+            limit = next(iter(e["ctx"].values()))
+            message = f"must be {_BOUNDS[e['type']]} {_shown(limit)}"
         got = e.get("input")
-        shown = "" if isinstance(got, (dict, list)) or e["type"] == "missing" else f" (got {got!r})"
+        shown = "" if isinstance(got, (dict, list)) or e["type"] == "missing" else f" (got {_shown(got)})"
         if isinstance(got, float) and not math.isfinite(got):
             message = "must be a finite number"
-        lines.append(f"{where}: {message}{shown}")
+        lines.append(f"{where}: {message}{shown}" if where else message)
     return "invalid configuration:\n  " + "\n  ".join(lines)
 
 

@@ -19,15 +19,21 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
+# Upper bounds are physical, generous by orders of magnitude: a value past them is a typo, and would
+# otherwise overflow or stall the run instead of being refused here.
+Coordinate = Annotated[float, Field(ge=-1e5, le=1e5, description="m")]
+Speed = Annotated[float, Field(ge=-1e4, le=1e4, description="m/s")]
+Length = Annotated[float, Field(gt=0, le=1e5, description="m")]
+Coefficient = Annotated[float, Field(ge=0, le=1e3)]
+DampingRatio = Annotated[float, Field(ge=0, le=10)]
 Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
 
 
 class Strict(BaseModel):
     """Base: unknown keys and non-finite numbers are errors."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_assignment=True)
+    # strict: `true` is not 1 kg and "4.0" is not a number (integers still pass as floats)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_assignment=True, strict=True)
 
 
 # --- tension laws -------------------------------------------------------------------------------------------
@@ -52,8 +58,8 @@ class MemoryLaw(Strict):
     first loading, unloading and reloading below the largest strain reached along a softer curve."""
 
     kind: Literal["memory"] = "memory"
-    toe_strain: NonNegative = Field(
-        0.01, description="strain over which the slack weave tightens (slope 0 → EA); nylon webbing ~1 %"
+    toe_strain: float = Field(
+        0.01, ge=0, le=0.5, description="strain over which the slack weave tightens (slope 0 → EA); nylon webbing ~1 %"
     )
     unloading_stress_ratio: float = Field(
         0.1, gt=0, lt=1 / 3,
@@ -70,11 +76,15 @@ TensionLaw = Annotated[Union[LinearLaw, PaperHysteresisLaw, MemoryLaw], Field(di
 class RocketAerodynamics(Strict):
     """Rocket aerodynamics relative to the air (rtns.physics.aerodynamics)."""
 
-    reference_diameter_m: Positive = Field(description="body diameter d; reference area S = πd²/4")
-    axial_force_coefficient: NonNegative = Field(description="C_A on S")
-    normal_force_slope_per_rad: NonNegative = Field(description="C_Nα on S, fins and body together")
-    centre_of_pressure_behind_centroid_m: float = Field(description="x_cp; > 0 is statically stable")
-    pitch_damping_coefficient: float = Field(0.0, le=0, description="C_mq of the body beyond the fins' own")
+    reference_diameter_m: float = Field(gt=0, le=10, description="body diameter d; reference area S = πd²/4")
+    axial_force_coefficient: Coefficient = Field(description="C_A on S")
+    normal_force_slope_per_rad: Coefficient = Field(description="C_Nα on S, fins and body together")
+    centre_of_pressure_behind_centroid_m: float = Field(
+        ge=-100, le=100, description="x_cp; > 0 is statically stable"
+    )
+    pitch_damping_coefficient: float = Field(
+        0.0, ge=-1e4, le=0, description="C_mq of the body beyond the fins' own"
+    )
 
 
 class RigidTow(Strict):
@@ -87,26 +97,28 @@ class BridleTow(Strict):
     """A swivel on a short strap: a tension-only spring-damper from the tail to the first lumped mass."""
 
     kind: Literal["bridle"] = "bridle"
-    length_m: Positive
-    stiffness_N_per_m: Positive
-    damping_ratio: NonNegative = Field(description="of the strap's mode with the tow fitting's mass")
+    length_m: float = Field(gt=0, le=100)
+    stiffness_N_per_m: float = Field(gt=0, le=1e10)
+    damping_ratio: DampingRatio = Field(description="of the strap's mode with the tow fitting's mass")
 
 
 TowAttachment = Annotated[Union[RigidTow, BridleTow], Field(discriminator="kind")]
 
 
 class Rocket(Strict):
-    mass_kg: Positive
-    moment_of_inertia_kg_m2: Positive = Field(description="J0 about the centroid (Table 1 prints N·m²; it is kg·m²)")
-    centroid_to_tail_m: Positive = Field(description="l0: centroid C to the tow point P at the tail, eq. (10)")
+    mass_kg: float = Field(ge=1e-3, le=1e5)
+    moment_of_inertia_kg_m2: float = Field(
+        ge=1e-6, le=1e6, description="J0 about the centroid (Table 1 prints N·m²; it is kg·m²)"
+    )
+    centroid_to_tail_m: Length = Field(description="l0: centroid C to the tow point P at the tail, eq. (10)")
     launch_angle_deg: float = Field(gt=-90, lt=90, description="initial pitch θ0 above the horizontal")
-    centroid_x_m: float
-    centroid_y_m: float
-    tow_fitting_mass_kg: NonNegative = Field(0.0, description="mass lumped at P besides half the first segment")
-    initial_velocity_x_mps: float = 0.0
-    initial_velocity_y_mps: float = 0.0
-    initial_pitch_rate_deg_per_s: float = 0.0
-    centroid_to_nose_m: Positive = Field(0.25, description="for ground contact at the nose")
+    centroid_x_m: Coordinate
+    centroid_y_m: Coordinate
+    tow_fitting_mass_kg: float = Field(0.0, ge=0, le=1e4, description="mass lumped at P besides half the first segment")
+    initial_velocity_x_mps: Speed = 0.0
+    initial_velocity_y_mps: Speed = 0.0
+    initial_pitch_rate_deg_per_s: float = Field(0.0, ge=-1e5, le=1e5)
+    centroid_to_nose_m: Length = Field(0.25, description="for ground contact at the nose")
     aerodynamics: RocketAerodynamics | None = None
     tow: TowAttachment = Field(default_factory=RigidTow)
 
@@ -119,8 +131,8 @@ class ConstantThrust(Strict):
     """Constant thrust F along the rocket axis for burn_time_s (Table 1: 1176 N for 1.8 s), eq. (36)."""
 
     kind: Literal["constant"] = "constant"
-    thrust_N: Positive
-    burn_time_s: Positive
+    thrust_N: float = Field(gt=0, le=1e8)
+    burn_time_s: float = Field(gt=0, le=1e4)
 
 
 class TableThrust(Strict):
@@ -129,7 +141,7 @@ class TableThrust(Strict):
 
     kind: Literal["table"] = "table"
     file: str = Field(min_length=1)
-    scale: Positive = Field(1.0, description="multiplies every thrust value (motor-to-motor dispersion)")
+    scale: float = Field(1.0, gt=0, le=100, description="multiplies every thrust value (motor-to-motor dispersion)")
 
 
 Thrust = Annotated[Union[NoThrust, ConstantThrust, TableThrust], Field(discriminator="kind")]
@@ -144,22 +156,22 @@ class Section(Strict):
     section and at the end of every unit, so a six-unit net carries seven bars."""
 
     name: Name
-    length_m: Positive = Field(description="rest length of the section, or of one unit when units > 1")
-    linear_density_kg_per_m: Positive
-    area_mm2: Positive = Field(description="load-bearing cross-section (the four belts together for the net)")
-    modulus_GPa: Positive
+    length_m: Length = Field(description="rest length of the section, or of one unit when units > 1")
+    linear_density_kg_per_m: float = Field(ge=1e-6, le=1e4, description="a fishing line's 1e-5 kg/m and up")
+    area_mm2: float = Field(gt=0, le=1e6, description="load-bearing cross-section (the four belts together for the net)")
+    modulus_GPa: float = Field(gt=0, le=1e5, description="diamond's is 1200; more stands in for a rigid line")
     tension_law: TensionLaw = Field(default_factory=LinearLaw)
-    units: int = Field(1, ge=1)
-    supporting_bar_mass_kg: NonNegative | None = None
-    segment_length_m: Positive | None = Field(None, description="overrides mesh.segment_length_m here")
-    damping_ratio: NonNegative = Field(
-        0.0, le=0.5, description="material damping ratio ζ, the peak of the viscoelastic branch's loss"
+    units: int = Field(1, ge=1, le=10_000)
+    supporting_bar_mass_kg: float | None = Field(None, ge=0, le=1e4)
+    segment_length_m: float | None = Field(None, ge=1e-4, le=1e5, description="overrides mesh.segment_length_m here")
+    damping_ratio: float = Field(
+        0.0, ge=0, le=0.5, description="material damping ratio ζ, the peak of the viscoelastic branch's loss"
     )
-    damping_reference_frequency_hz: Positive = Field(75.0, description="where that peak lies")
-    drag_width_m: NonNegative = Field(0.0, description="characteristic width w for line drag")
-    normal_drag_coefficient: NonNegative = Field(0.0, description="C_n on w per unit length")
-    tangential_drag_coefficient: NonNegative = Field(0.0, description="C_t on w per unit length")
-    supporting_bar_drag_area_m2: NonNegative = Field(0.0, description="C_d·A of each supporting bar")
+    damping_reference_frequency_hz: float = Field(75.0, gt=0, le=1e6, description="where that peak lies")
+    drag_width_m: float = Field(0.0, ge=0, le=100, description="characteristic width w for line drag")
+    normal_drag_coefficient: Coefficient = Field(0.0, description="C_n on w per unit length")
+    tangential_drag_coefficient: Coefficient = Field(0.0, description="C_t on w per unit length")
+    supporting_bar_drag_area_m2: float = Field(0.0, ge=0, le=100, description="C_d·A of each supporting bar")
 
     @property
     def axial_stiffness_N(self) -> float:
@@ -174,29 +186,29 @@ class Container(Strict):
     """Where the supporting bars hang before launch: on rails at one height, equally spaced, the first bar
     (nearest the rocket) in front and the others behind it (towards -x)."""
 
-    first_bar_x_m: float = 0.0
-    rail_height_m: float
-    bar_spacing_m: Positive
+    first_bar_x_m: Coordinate = 0.0
+    rail_height_m: Coordinate
+    bar_spacing_m: Length
 
 
 class FixingPoint(Strict):
-    x_m: float
-    y_m: float
+    x_m: Coordinate
+    y_m: Coordinate
 
 
 class ChainNode(Strict):
-    mass_kg: NonNegative
-    x_m: float
-    y_m: float
-    vx_mps: float = 0.0
-    vy_mps: float = 0.0
+    mass_kg: float = Field(ge=0, le=1e9, description="a heavy node stands in for a fixed one")
+    x_m: Coordinate
+    y_m: Coordinate
+    vx_mps: Speed = 0.0
+    vy_mps: Speed = 0.0
     fixed: bool = False
     held: bool = Field(False, description="held in place until the release rule frees it")
 
 
 class ChainSegment(Strict):
-    ea_N: Positive
-    rest_length_m: Positive
+    ea_N: float = Field(gt=0, le=1e12)
+    rest_length_m: float = Field(ge=1e-6, le=1e5)
     tension_law: TensionLaw = Field(default_factory=LinearLaw)
 
 
@@ -225,26 +237,26 @@ class Chain(Strict):
 
 
 class Environment(Strict):
-    gravity_mps2: NonNegative = 9.80665
-    air_density_kg_m3: NonNegative = Field(0.0, description="0: no aerodynamics (the paper)")
-    wind_speed_mps: float = Field(0.0, description="horizontal, + along the launch direction")
-    wind_reference_height_m: Positive = 10.0
-    wind_profile_exponent: NonNegative = Field(0.0, description="u = u_ref (y/y_ref)^α; 0: constant")
+    gravity_mps2: float = Field(9.80665, ge=0, le=100)
+    air_density_kg_m3: float = Field(0.0, ge=0, le=100, description="0: no aerodynamics (the paper)")
+    wind_speed_mps: float = Field(0.0, ge=-200, le=200, description="horizontal, + along the launch direction")
+    wind_reference_height_m: Length = 10.0
+    wind_profile_exponent: float = Field(0.0, ge=0, le=1, description="u = u_ref (y/y_ref)^α; 0: constant")
 
 
 class Ground(Strict):
     """Ground contact at y = 0 for every node and the rocket (rtns.physics.ground)."""
 
-    contact_frequency_hz: Positive = 30.0
-    damping_ratio: NonNegative = 0.7
-    friction_coefficient: NonNegative = 0.5
-    slip_speed_mps: Positive = 0.05
+    contact_frequency_hz: float = Field(30.0, gt=0, le=1e4)
+    damping_ratio: DampingRatio = 0.7
+    friction_coefficient: float = Field(0.5, ge=0, le=10)
+    slip_speed_mps: float = Field(0.05, gt=0, le=100)
 
 
 class LaunchRail(Strict):
     """The rocket slides along its launch direction, pitch fixed, for this length."""
 
-    length_m: Positive
+    length_m: Length
 
 
 class Stowage(Strict):
@@ -254,22 +266,24 @@ class Stowage(Strict):
     material)."""
 
     sections: list[Name] = Field(min_length=1)
-    mouth_x_m: float
-    mouth_y_m: float
-    holding_force_N: NonNegative = 0.0
-    slip_speed_mps: Positive = Field(
-        0.05, description="the holding force builds up over this payout speed (regularised Coulomb friction), so "
+    mouth_x_m: Coordinate
+    mouth_y_m: Coordinate
+    holding_force_N: float = Field(0.0, ge=0, le=1e7)
+    slip_speed_mps: float = Field(
+        0.05, gt=0, le=100, description="the holding force builds up over this payout speed (regularised Coulomb friction), so "
         "a line that stops is held, not pulled back into the container",
     )
-    initial_slack_m: NonNegative = Field(
-        0.0,
+    initial_slack_m: float = Field(
+        0.0, ge=0, le=1e5,
         description="line out of the mouth before launch beyond the straight distance from the tow point "
         "(the bridle's strap included): 0 lays it taut; the rest waits in the container",
     )
 
 
 class Mesh(Strict):
-    segment_length_m: Positive = Field(0.25, description="target segment length; each section is split evenly")
+    segment_length_m: float = Field(
+        0.25, ge=1e-4, le=1e5, description="target segment length; each section is split evenly"
+    )
     bar_grading_levels: int = Field(
         0, ge=0, le=10,
         description="halve the segments on either side of every supporting bar this many times towards it "
@@ -287,8 +301,8 @@ class Release(Strict):
     pull almost equally both ways, so the default keeps a small dry friction on the rails.
     """
 
-    threshold_N: NonNegative = 0.0
-    rail_friction_coefficient: NonNegative = 0.3
+    threshold_N: float = Field(0.0, ge=0, le=1e7)
+    rail_friction_coefficient: float = Field(0.3, ge=0, le=10)
     hold_supporting_bars: bool = True
     held_sections: list[Name] = Field(default_factory=list, description="sections whose every node is held too")
 
@@ -300,14 +314,20 @@ class Numerics(Strict):
         description="verlet only: sections whose elements' elastic forces are integrated with sub-steps "
         "inside each step (multiple time stepping), so that their stiffness does not set the step",
     )
-    dt_s: Positive | None = Field(None, description="fixed step; None: the stable-step rule (rtns.core.stepping)")
+    dt_s: float | None = Field(
+        None, ge=1e-12, le=1.0, description="fixed step; None: the stable-step rule (rtns.core.stepping)"
+    )
     safety_factor: float = Field(0.5, gt=0, le=1, description="fraction of the integrator's stability limit")
-    t_end_s: Positive = 10.0
-    output_interval_s: Positive = 1e-3
+    t_end_s: float = Field(10.0, gt=0, le=1e5)
+    output_interval_s: float = Field(1e-3, ge=1e-7, le=1e3)
     stop_at_landing: bool = True
     until_rest: bool = Field(False, description="go on after landing until every node is still")
-    rest_speed_mps: Positive = Field(0.05, description="'still': no node faster than this")
-    max_strain: Positive = Field(1.0, description="a strain above this is a numerical blow-up, not physics")
+    rest_speed_mps: float = Field(0.05, gt=0, le=100, description="'still': no node faster than this")
+    max_strain: float = Field(1.0, gt=0, le=100, description="a strain above this is a numerical blow-up, not physics")
+
+
+MAX_NODES = 200_000  # ~50 MB of state per stage; far past any mesh that converges (prototype: ~400)
+MAX_SAMPLED_VALUES = 300_000_000  # output rows × values per row: 2.4 GB of float64
 
 
 class SystemConfig(Strict):
@@ -320,7 +340,7 @@ class SystemConfig(Strict):
     mesh: Mesh = Field(default_factory=Mesh)
     release: Release = Field(default_factory=Release)
     numerics: Numerics = Field(default_factory=Numerics)
-    sections: list[Section] | None = None
+    sections: list[Section] | None = Field(None, min_length=1)
     container: Container | None = None
     fixing_point: FixingPoint | None = None
     chain: Chain | None = None
@@ -373,6 +393,32 @@ class SystemConfig(Strict):
                     f"stowage.sections: must be the first sections in order from the rocket, got {stowed} "
                     f"(sections: {names})"
                 )
+        return self
+
+    @model_validator(mode="after")
+    def _size(self) -> "SystemConfig":
+        """Refuse a run too large to hold in memory before anything is allocated, naming what makes it so."""
+        if self.chain is not None:
+            nodes, biggest = len(self.chain.nodes), "chain.nodes"
+        else:
+            counts = {}
+            for i, s in enumerate(self.sections or []):
+                target = s.segment_length_m or self.mesh.segment_length_m
+                graded = 2 * self.mesh.bar_grading_levels if s.supporting_bar_mass_kg is not None else 0
+                counts[i] = s.units * (max(1, round(s.length_m / target)) + graded)
+            nodes = sum(counts.values()) + 1
+            worst = max(counts, key=counts.get)
+            s = self.sections[worst]
+            biggest = (f"sections.{worst} ({s.name}): {s.units} unit(s) of {s.length_m:g} m in segments of "
+                       f"{s.segment_length_m or self.mesh.segment_length_m:g} m (mesh.segment_length_m)")
+        if nodes > MAX_NODES:
+            raise ValueError(f"the mesh would have {nodes:.3g} nodes, more than {MAX_NODES:,}; the most from {biggest}")
+        rows = self.numerics.t_end_s / self.numerics.output_interval_s
+        if rows * (4 * nodes + 8) > MAX_SAMPLED_VALUES:
+            raise ValueError(
+                f"numerics.output_interval_s: {rows:.3g} samples of {nodes} nodes up to numerics.t_end_s would not "
+                f"fit in memory (more than {MAX_SAMPLED_VALUES:.1e} values); sample less often or end sooner"
+            )
         return self
 
     @model_validator(mode="after")

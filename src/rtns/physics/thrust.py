@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from rtns.config.text import read_text
+
 
 class ThrustFileError(ValueError):
     """A thrust table that cannot be used; the message names the file and line."""
@@ -29,36 +31,45 @@ def no_thrust_table() -> tuple[np.ndarray, np.ndarray]:
 
 def read_thrust_file(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
-    if not path.is_file():
-        raise ThrustFileError(f"thrust file not found: {path}")
+    lines = read_text(path, ThrustFileError).splitlines()
     if path.suffix.lower() == ".eng":
-        times, forces = _read_eng(path)
+        times, forces = _read_eng(path, lines)
     else:
-        times, forces = _read_csv(path)
+        times, forces = _read_csv(path, lines)
     return _checked(path, times, forces)
 
 
-def _read_csv(path: Path) -> tuple[list[float], list[float]]:
-    times, forces = [], []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def _read_csv(path: Path, lines: list[str]) -> tuple[list[float], list[float]]:
+    times, forces, seen_row = [], [], False
+    for number, line in enumerate(lines, start=1):
         text = line.split("#", 1)[0].strip()
         if not text:
             continue
-        parts = [p for p in text.replace(";", ",").replace("\t", ",").split(",") if p.strip()]
-        try:
-            t, f = (float(p) for p in parts)
-        except ValueError:
-            if not times:  # a header line such as "time_s,thrust_N"
-                continue
-            raise ThrustFileError(f"{path}:{number}: expected 'time_s, thrust_N', got {line!r}") from None
-        times.append(t)
-        forces.append(f)
+        parts = [p.strip() for p in text.replace(";", ",").replace("\t", ",").split(",") if p.strip()]
+        values = [_number(p) for p in parts]
+        if not seen_row and all(v is None for v in values):  # a header line such as "time_s,thrust_N"
+            seen_row = True
+            continue
+        seen_row = True
+        if len(parts) != 2 or None in values:
+            what = f"{len(parts)} columns" if len(parts) != 2 else "a value that is not a number"
+            raise ThrustFileError(f"{path}:{number}: expected two numbers 'time_s, thrust_N', found {what}: "
+                                  f"{line.strip()!r}")
+        times.append(values[0])
+        forces.append(values[1])
     return times, forces
 
 
-def _read_eng(path: Path) -> tuple[list[float], list[float]]:
+def _read_eng(path: Path, lines: list[str]) -> tuple[list[float], list[float]]:
     times, forces, header_seen = [], [], False
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+    for number, line in enumerate(lines, start=1):
         text = line.split(";", 1)[0].strip()
         if not text:
             continue
