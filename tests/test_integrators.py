@@ -104,9 +104,12 @@ def test_verlet_sub_steps_a_stiff_section_and_keeps_second_order():
     errors = [np.max(np.abs(r.dataset.rocket_x.values - x_ref)) / amplitude for r in runs]
     assert errors[0] < 1e-3
     assert 3.0 < errors[0] / errors[1] < 8.0  # second order (measured 5.2: the sub-steps halve too)
-    # without sub-stepping, Verlet at that step is past the stiff section's stability limit
-    with pytest.raises(rtns.SimulationError):
+    # without sub-stepping, Verlet at that step is past the stiff section's stability limit: refused before
+    # integrating, and forced it does blow up
+    with pytest.raises(rtns.ConfigError, match="past verlet's stability bound"):
         rtns.simulate(_stiff_and_soft_line("verlet", dt=dt))
+    with pytest.raises(rtns.SimulationError), pytest.warns(rtns.RunWarning, match="stable-step rule"):
+        rtns.simulate(_stiff_and_soft_line("verlet", dt=dt), force=True)
     # undamped and conservative: the energy account closes to the trapezoid's second-order error
     e = runs[1].summary()["energy"]
     assert abs(e["residual_J"]) < 1e-4 * e["thrust_work_J"]

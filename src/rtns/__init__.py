@@ -11,12 +11,13 @@ Public API::
 from rtns.config.loading import ConfigError, list_presets, load_config
 from rtns.config.schema import SystemConfig
 from rtns.results.result import Result
-from rtns.simulate import SimulationError, simulate
+from rtns.simulate import RunWarning, SimulationError, simulate
 from rtns.system.assembly import System, build_system
 
 __all__ = [
     "ConfigError",
     "Result",
+    "RunWarning",
     "SimulationError",
     "System",
     "SystemConfig",

@@ -1,20 +1,26 @@
 """Command line: a thin layer over the Python API (parse, call, print, set the exit status).
 
-Exit status: 0 success, 1 a convergence study outside its tolerances, 2 bad input (configuration, files),
-3 a run that blew up numerically.
+Exit status: 0 success, 1 a convergence study outside its tolerances, 2 bad input (configuration, files,
+a run refused before it starts), 3 a run that blew up numerically, 130 interrupted (Ctrl-C), 143 terminated.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import warnings
+from functools import partial
 from pathlib import Path
 
 from rtns.config.loading import ConfigError, list_presets, load_config
+from rtns.results.files import OutputFolderError, staged_folder
 
 EXIT_NOT_CONVERGED = 1
 EXIT_INPUT = 2
 EXIT_BLOW_UP = 3
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 
 OUTPUT_FILES = ("result.nc", "summary.json", "ballistic_curve.png", "rocket_states.png", "wire_rope_tension.png",
                 "deployment.png", "deployment.gif")
@@ -32,13 +38,20 @@ KEY_RESULTS = [
 ]
 
 
+def _folder(text: str) -> Path:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an output folder needs a name")
+    return Path(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rtns", description="Simulate rocket-towed systems.")
     sub = parser.add_subparsers(dest="command", required=True)
     sim = sub.add_parser("simulate", help="simulate one flight and write result.nc, summary.json and plots")
     sim.add_argument("config", nargs="?", help="TOML system description")
     sim.add_argument("--preset", help="a shipped preset instead of a file (see `rtns presets`)")
-    sim.add_argument("--out", required=True, type=Path, help="output folder")
+    sim.add_argument("--out", required=True, type=_folder,
+                     help="output folder, replaced whole when the run has finished (kept as it was otherwise)")
     sim.add_argument("--dt", type=float, help="fixed time step in s (default: the stable-step rule)")
     sim.add_argument("--integrator", choices=["rk4", "symplectic_euler", "verlet"])
     sim.add_argument("--t-end", type=float, help="end time in s")
@@ -51,6 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--animate", action="store_true", help="also write deployment.gif")
     sim.add_argument("--until-rest", action="store_true", help="go on after landing until the system is still")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.add_argument("--force", action="store_true",
+                     help="run what is otherwise refused: a fixed step past the stability bound, a run estimated "
+                     "to take more than 10 minutes")
     conv = sub.add_parser(
         "convergence", help="rerun with dt/2, the segment length halved (--refinements times) and the launcher "
         "moved 1 mm; compare"
@@ -62,6 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     conv.add_argument("--refinements", type=int, default=2, choices=range(1, 5), metavar="N",
                       help="halvings of the segment length, each compared with the mesh before (default 2)")
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
+    conv.add_argument("--force", action="store_true", help="run even runs estimated to take long")
     sub.add_parser("presets", help="list the shipped presets")
     return parser
 
@@ -91,19 +108,17 @@ def _simulate(args) -> int:
     if (args.config is None) == (args.preset is None):
         raise ConfigError("give a configuration file or --preset NAME (not both)")
     config = load_config(args.config, preset=args.preset, overrides=_overrides(args))
-    out: Path = args.out
-    for stale in OUTPUT_FILES:  # a failed run must not leave an earlier run's files looking like its own
-        (out / stale).unlink(missing_ok=True)
     try:
-        result = simulate(config, progress=not args.quiet)
-    except SimulationError as err:
-        print(f"rtns: {err}", file=sys.stderr)
-        return EXIT_BLOW_UP
-    written = [result.to_netcdf(out / "result.nc"), result.write_summary(out / "summary.json")]
-    if not args.no_plots or args.animate:
-        from rtns.plots.figures import save_all
+        with staged_folder(args.out, OUTPUT_FILES) as stage:  # DIR keeps its older result until this ends
+            result = simulate(config, progress=not args.quiet, force=args.force)
+            written = [result.to_netcdf(stage / "result.nc"), result.write_summary(stage / "summary.json")]
+            if not args.no_plots or args.animate:
+                from rtns.plots.figures import save_all
 
-        written += save_all(result, out, animate=args.animate)
+                written += save_all(result, stage, animate=args.animate)
+    except SimulationError as err:
+        print(f"rtns: {err} ({args.out} is unchanged)", file=sys.stderr)
+        return EXIT_BLOW_UP
     summary = result.summary()
     print(f"{config.name}: {summary['stopped']} after {summary['steps']} steps")
     for key, label, unit in KEY_RESULTS:
@@ -111,7 +126,7 @@ def _simulate(args) -> int:
         if value is not None:
             print(f"  {label:<24} {value:.6g} {unit}")
     for path in written:
-        print(f"  wrote {path}")
+        print(f"  wrote {args.out / path.name}")
     return 0
 
 
@@ -124,7 +139,7 @@ def _convergence(args) -> int:
     config = load_config(args.config, preset=args.preset, overrides=args.set)
     try:
         base, runs, comparisons = convergence_study(
-            config, simulate, args.rel_tol, args.time_tol,
+            config, partial(simulate, force=args.force), args.rel_tol, args.time_tol,
             progress=lambda name: print(f"running {name} ...", flush=True),
             refinements=args.refinements,
         )
@@ -137,22 +152,48 @@ def _convergence(args) -> int:
     return EXIT_NOT_CONVERGED if failed else 0
 
 
+def _show_warning(message, category, *_args, **_kwargs) -> None:
+    print(f"rtns: warning: {message}", file=sys.stderr)
+
+
+def _terminate(signum, _frame) -> None:
+    raise SystemExit(EXIT_TERMINATED)  # unwinds like Ctrl-C, so staging folders are removed
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        if args.command == "presets":
-            for name, description in list_presets().items():
-                print(f"{name:<20} {description}")
-            return 0
-        if args.command == "convergence":
-            return _convergence(args)
-        return _simulate(args)
-    except ConfigError as err:
-        print(f"rtns: {err}", file=sys.stderr)
-        return EXIT_INPUT
-    except OSError as err:
-        print(f"rtns: {err}", file=sys.stderr)
-        return EXIT_INPUT
+    from rtns.simulate import RunWarning
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    with warnings.catch_warnings():
+        # rtns's own warnings, one line each; the libraries' (statics' fallbacks probe singular steps on
+        # purpose) would only bury them
+        warnings.simplefilter("ignore")
+        warnings.simplefilter("always", RunWarning)
+        warnings.showwarning = _show_warning
+        try:
+            return _command(args)
+        except (ConfigError, OutputFolderError) as err:
+            print(f"rtns: {err}", file=sys.stderr)
+            return EXIT_INPUT
+        except OSError as err:
+            print(f"rtns: {err.filename or ''}{': ' if err.filename else ''}{err.strerror or err}", file=sys.stderr)
+            return EXIT_INPUT
+        except KeyboardInterrupt:
+            print("rtns: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _command(args) -> int:
+    if args.command == "presets":
+        for name, description in list_presets().items():
+            print(f"{name:<20} {description}")
+        return 0
+    if args.command == "convergence":
+        return _convergence(args)
+    return _simulate(args)
 
 
 if __name__ == "__main__":

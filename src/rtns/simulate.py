@@ -7,14 +7,16 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from rtns.config.loading import ConfigError
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators, kinds
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
-from rtns.core.stepping import align_to_output, highest_rate, stable_step
+from rtns.core.stepping import align_to_output, highest_rate, node_rates, stable_step
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
 from rtns.system.assembly import System, build_system, ground_stiffness_per_mass
@@ -22,6 +24,18 @@ from rtns.system.assembly import System, build_system, ground_stiffness_per_mass
 
 class SimulationError(RuntimeError):
     """A run that blew up numerically; the message names the time, the node or element and a remedy."""
+
+
+class RunWarning(UserWarning):
+    """A run that goes ahead but may not be what its user meant (a step past the rule, a shortened step)."""
+
+
+# A run estimated to take longer than this is refused unless forced: it is almost always a typo in a mesh,
+# a mass or a stiffness, and would otherwise look like a hang.
+RUN_LIMIT_S = 600.0
+# Wall time of one node through one evaluation of the model: 43 ns measured on prototype (2-core machine)
+NODE_EVALUATION_S = 4e-8
+EVALUATIONS_PER_STEP = {"rk4": 4, "symplectic_euler": 1, "verlet": 2}
 
 
 # Verlet's multiple time stepping stays below this fraction of the sub-stepped modes' half period
@@ -167,11 +181,82 @@ def _retaining_span(system: System) -> np.ndarray:
     return np.array([elements[0], elements[-1] + 1, system.rest_length[elements].sum()], dtype=float)
 
 
-def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
-    """Simulate a validated configuration from t = 0 until landing (by default) or t_end."""
+def estimated_wall_time(config: SystemConfig, system: System, model: Model, step: StepChoice) -> float:
+    """Seconds the integration would take here up to numerics.t_end_s (an upper bound: most runs land first)."""
+    steps = config.numerics.t_end_s / step.dt
+    fast_nodes = np.count_nonzero(np.bincount(np.flatnonzero(model.sub_stepped), minlength=system.n_nodes)
+                                  + np.bincount(np.flatnonzero(model.sub_stepped) + 1, minlength=system.n_nodes))
+    per_step = EVALUATIONS_PER_STEP[config.numerics.integrator] * system.n_nodes
+    if step.substeps > 1:
+        per_step += step.substeps * fast_nodes
+    return steps * per_step * NODE_EVALUATION_S
+
+
+def _what_sets_the_step(config: SystemConfig, system: System, model: Model) -> str:
+    if config.numerics.dt_s is not None:
+        return "the step is numerics.dt_s (--dt)"
+    num = config.numerics
+    slow = node_rates(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped)
+    fast = node_rates(system, elements=model.sub_stepped)
+    by_fast = np.any(model.sub_stepped) and MTS_RESONANCE * math.pi / fast.max() < stable_step(
+        num.integrator, num.safety_factor, slow.max())
+    rates = fast if by_fast else slow
+    node = int(np.argmax(rates))
+    if not by_fast and model.ground.omega2 > 0.5 * rates[node] ** 2:
+        return f"ground.contact_frequency_hz = {config.ground.contact_frequency_hz:g} sets the step"
+    touching = [e for e in (node - 1, node) if 0 <= e < system.n_nodes - 1]
+    shortest = min(system.rest_length[e] for e in touching)
+    return (f"node {node} ({system.node_section[node]}) sets the step: {system.node_mass[node]:.3g} kg on elements "
+            f"down to {shortest:.3g} m long (EA = {system.axial_stiffness[touching].max():.3g} N)")
+
+
+def _screen(config: SystemConfig, system: System, model: Model, step: StepChoice, force: bool) -> None:
+    """Refuse, before integrating, a layout that starts overstretched, a fixed step past the integrator's
+    stability bound and a run that would take hours (unless ``force``); warn of a step past the rule."""
+    num = config.numerics
+    strain = np.linalg.norm(np.diff(system.node_position, axis=0), axis=1) / system.rest_length - 1.0
+    worst = int(np.argmax(strain)) if strain.size else 0
+    if strain.size and strain[worst] > num.max_strain:
+        raise ConfigError(
+            f"element {worst} ({system.element_section[worst]}) starts stretched to a strain of {strain[worst]:.3g}, "
+            f"past numerics.max_strain = {num.max_strain:g}: the layout pulls the line apart (anchors too far apart?)"
+        )
+    if num.dt_s is not None:
+        bound = stable_step(num.integrator, 1.0, step.rate_max)
+        rule = stable_step(num.integrator, num.safety_factor, step.rate_max)
+        if step.dt < num.dt_s:
+            warnings.warn(f"numerics.dt_s = {num.dt_s:g} s is longer than numerics.output_interval_s; the run steps "
+                          f"at {step.dt:.3g} s", RunWarning, stacklevel=3)
+        if step.dt > bound and not force:
+            raise ConfigError(
+                f"numerics.dt_s: a step of {step.dt:.3g} s is past {num.integrator}'s stability bound of "
+                f"{bound:.3g} s on this mesh (fastest rate {step.rate_max:.3g} /s) and would blow up or drift; "
+                f"the stable-step rule gives {rule:.3g} s. Leave the step to the rule, or force it (--force)"
+            )
+        if step.dt > rule:
+            warnings.warn(f"numerics.dt_s = {step.dt:.3g} s is longer than the stable-step rule's {rule:.3g} s "
+                          f"({num.safety_factor:g} of {num.integrator}'s bound): expect larger errors",
+                          RunWarning, stacklevel=3)
+    wall = estimated_wall_time(config, system, model, step)
+    if wall > RUN_LIMIT_S:
+        hours = f"{wall / 3600:.3g} h" if wall > 3600 else f"{wall / 60:.3g} min"
+        why = (f"this run would take about {hours} here: {system.n_nodes} nodes, up to {num.t_end_s / step.dt:.3g} "
+               f"steps of {step.dt:.3g} s to numerics.t_end_s = {num.t_end_s:g} s; "
+               f"{_what_sets_the_step(config, system, model)}")
+        if not force:
+            raise ConfigError(f"{why}. Coarsen the mesh or fix the value, or force it (--force)")
+        warnings.warn(why, RunWarning, stacklevel=3)
+
+
+def simulate(config: SystemConfig, *, progress: bool = False, force: bool = False) -> Result:
+    """Simulate a validated configuration from t = 0 until landing (by default) or t_end.
+
+    ``force`` runs what would otherwise be refused before integrating: a fixed step past the stability bound,
+    a run estimated to take longer than RUN_LIMIT_S."""
     system = build_system(config)
     model = make_model(config, system)
     step = choose_step(config, system, model)
+    _screen(config, system, model, step, force)
     num = config.numerics
     y = initial_state(system)
     kind = system.node_kind.copy()

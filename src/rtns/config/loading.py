@@ -123,6 +123,8 @@ def format_validation_error(err: ValidationError) -> str:
         if isinstance(got, float) and not math.isfinite(got):
             message = "must be a finite number"
         lines.append(f"{where}: {message}{shown}" if where else message)
+    if len(lines) == 1:
+        return f"invalid configuration: {lines[0]}"
     return "invalid configuration:\n  " + "\n  ".join(lines)
 
 

@@ -29,10 +29,10 @@ from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0, "verlet": 2.0}
 
 
-def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
-                 elements: np.ndarray | None = None) -> float:
-    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s), counting only the stiffness
-    of ``elements`` (a mask; default all) besides the bridle and the ground."""
+def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+               elements: np.ndarray | None = None) -> np.ndarray:
+    """Each node's bound ω_i (1/s) on the linearised chain's eigenvalues, counting only the stiffness of
+    ``elements`` (a mask; default all) besides the bridle and the ground; 0 at nodes that do not move."""
     k = system.axial_stiffness / system.rest_length
     if elements is not None:
         k = np.where(elements, k, 0.0)
@@ -45,9 +45,16 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     if rocket is not None and system.node_kind[0] == ATTACHED:
         mass[0] += rocket.tail_mass()
     moving = np.isin(system.node_kind, (FREE, HELD, ATTACHED, STOWED)) & (mass > 0)
-    if not np.any(moving):
-        return 0.0
-    return float(np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2).max())
+    rates = np.zeros(system.n_nodes)
+    rates[moving] = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2)
+    return rates
+
+
+def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+                 elements: np.ndarray | None = None) -> float:
+    """r_max: the largest of :func:`node_rates`."""
+    rates = node_rates(system, bridle_stiffness, ground_omega2, elements)
+    return float(rates.max()) if rates.size else 0.0
 
 
 def stable_step(integrator: str, safety_factor: float, rate_max: float) -> float:
