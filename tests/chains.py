@@ -36,9 +36,10 @@ def segment(ea, rest_length, law: dict | None = None) -> dict:
     return dict(ea_N=float(ea), rest_length_m=float(rest_length), tension_law=law or linear_law())
 
 
-def numerics(t_end, *, dt=None, output_interval=1e-3, integrator="rk4", safety_factor=None) -> dict:
+def numerics(t_end, *, dt=None, output_interval=1e-3, integrator="rk4", safety_factor=None,
+             stop_at_landing=False) -> dict:
     out = dict(integrator=integrator, t_end_s=float(t_end), output_interval_s=float(output_interval),
-               stop_at_landing=False)
+               stop_at_landing=bool(stop_at_landing))
     if dt is not None:
         out["dt_s"] = float(dt)
     if safety_factor is not None:
@@ -79,6 +80,26 @@ def config(nodes: Sequence[dict], segments: Sequence[dict], *, gravity=G, num: d
         data["thrust"] = {"kind": "none"}
     if release is not None:
         data["release"] = release
+    return rtns.load_config(data)
+
+
+def lone_rocket(r: dict, num: dict, *, gravity=G, air_density=0.0, **tables):
+    """A validated SystemConfig (model = "full") of a rocket whose line never pulls: node 0, its tow point,
+    holds the rocket table's tow fitting mass (M_d of eq. 35) and is joined to a fixed node a metre or so
+    above the tail by one segment 1 km long at rest, slack for good. ``tables``: further top-level tables
+    (thrust, ground, launch_rail); the rocket's own ``aerodynamics`` goes in ``r``."""
+    tail = rocket_tail(r)
+    anchor = (tail[0], abs(tail[1]) + 1.0)  # at or above the ground, which [ground] requires of an anchor
+    data = dict(
+        name="lone-rocket",
+        model="full",
+        environment=dict(gravity_mps2=float(gravity), air_density_kg_m3=float(air_density)),
+        numerics=num,
+        rocket=r,
+        chain=dict(nodes=[node(r["tow_fitting_mass_kg"], *tail), node(0.0, *anchor, fixed=True)],
+                   segments=[segment(1.0e3, 1.0e3)], attach_to_rocket=True),
+    )
+    data.update(tables)
     return rtns.load_config(data)
 
 

@@ -8,11 +8,13 @@ like dt for symplectic Euler.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 import rtns
-from chains import config, numerics, straight, uniform_chain
+from chains import config, node, numerics, segment, straight, uniform_chain
 
 DENSITY, EA, LENGTH, SEGMENTS, PRESTRAIN = 1.0, 1.0e4, 2.0, 10, 0.01
 T_END = 0.2  # about half a period of the first transverse mode (ω1 ≈ 16 rad/s); ω_max ≈ 1000 rad/s
@@ -60,6 +62,27 @@ def test_symplectic_euler_is_first_order(reference):
     # Störmer–Verlet with a half-step velocity offset ½·dt·a(0), which gives the O(dt) error; started at a
     # static equilibrium (a(0) = 0) the same scheme shows second order (measured ratio 3.9–4.0).
     assert np.all((ratio > 1.8) & (ratio < 2.2)), (err, ratio)
+
+
+def test_stable_step_rule_on_a_two_node_chain_is_its_own_frequency():
+    """Two free equal masses m joined by one element of stiffness k = EA/l0 (gravity off) have one vibration,
+    ω² = k·(1/m + 1/m) = 2k/m, the largest eigenvalue of M⁻¹K; the rule's Gershgorin bound ω_i² = 2·Σk/m_i
+    (rtns.core.stepping) is exact here. The step is ½ (the safety factor) of RK4's real-axis limit over ω,
+    shortened to a whole number of steps per output interval."""
+    mass, ea, rest, interval = 0.3, 1.6e7, 0.5, 1e-3
+    cfg = config([node(mass, 0.0, 0.0), node(mass, rest, 0.0)], [segment(ea, rest)], gravity=0.0,
+                 num=numerics(0.01, output_interval=interval))
+    summary = rtns.simulate(cfg).summary()
+    k = ea / rest
+    omega = math.sqrt(np.linalg.eigvals(np.array([[k, -k], [-k, k]]) / mass).real.max())  # 14,606 rad/s
+    assert summary["fastest_rate_per_s"] == pytest.approx(omega, rel=1e-12)
+    # RK4's stability limit on the negative real axis: R(z) = 1 + z + z²/2 + z³/6 + z⁴/24 comes back to 1 at
+    # the real root of R(z) − 1 = z·(1 + z/2 + z²/6 + z³/24), z = −2.7853
+    roots = np.roots([1 / 24, 1 / 6, 1 / 2, 1])
+    limit = -float(roots[np.abs(roots.imag) < 1e-12].real[0])
+    steps = interval / (0.5 * limit / omega)  # 10.49 steps per interval: rounds up to 11, by any 1e-3 slack
+    assert 0.1 < steps % 1 < 0.9
+    assert summary["dt_s"] == pytest.approx(interval / math.ceil(steps), rel=1e-12)
 
 
 # --- velocity Verlet with multiple time stepping ---------------------------------------------------------------

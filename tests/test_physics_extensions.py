@@ -20,12 +20,13 @@ import xarray as xr
 import rtns
 from rtns.cli import main
 from rtns.config.schema import MemoryLaw, PaperHysteresisLaw
-from rtns.core import kinds
-from rtns.core.equations import N_POWER, P_AERO, P_DAMPING, P_ELASTIC, Mouth, element_forces
+from rtns.core import integrators, kinds
+from rtns.core.equations import N_LATCHES, N_POWER, P_AERO, P_DAMPING, P_ELASTIC, ROCKET_DOF, Mouth, element_forces
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
 from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, maxwell_branch, stored_energy, tension
-from rtns.simulate import make_model
+from rtns.simulate import initial_state, make_model
+from chains import lone_rocket, numerics, rocket
 
 G = 9.80665
 
@@ -116,6 +117,20 @@ def section(name, length, density, ea, **extra) -> dict:
 
 def energy_of(result) -> dict:
     return result.summary()["energy"]
+
+
+def rocket_accelerations_at_start(cfg) -> np.ndarray:
+    """(θ̈0, ẍ0, ÿ0) of the rocket at t = 0 from the kernel's right-hand side (rtns.core.equations.derivatives)
+    on the Model that rtns builds from the configuration, off any launch rail."""
+    system = rtns.build_system(cfg)
+    model = make_model(cfg, system)
+    y = initial_state(system)
+    rates = np.empty_like(y)
+    zeros = np.zeros(system.n_nodes - 1)
+    integrators.evaluate(model, 0.0, y, system.node_kind.copy(), zeros, zeros, np.zeros(N_LATCHES, dtype=np.int64),
+                         rates, integrators.new_work(system.n_nodes, y.size), 0)
+    ndof = y.size // 2
+    return rates[ndof:ndof + ROCKET_DOF]
 
 
 # --- 1. tension law with load memory ------------------------------------------------------------------------
@@ -489,6 +504,37 @@ def test_rocket_aerodynamics_dissipates_in_still_air_and_is_frame_independent():
     assert aero(0.3, 0.0, 0.0, 0.0, wind=10.0) == pytest.approx(aero(0.3, 0.0, -10.0, 0.0), rel=1e-14)
 
 
+@pytest.mark.parametrize("alpha_deg", [0.0, 8.0])
+def test_coasting_rocket_built_from_a_configuration_feels_its_axial_and_normal_force(alpha_deg):
+    """Through the Model a configuration builds (rocket.aerodynamics → the kernel), not the aerodynamics
+    function alone: a rocket coasting at v along +x, nose α above its velocity, no thrust, no gravity, slack
+    line, feels the axial force −q·S·C_A·cos α along its axis and the normal force q·S·C_Nα·sin α across it
+    (C_N = C_Nα·α for small α), q = ½ρv², the latter at the centre of pressure x_cp behind the centroid: its
+    accelerations are F/m and, for the moment −x_cp·F_N, M/J."""
+    v, mass, inertia = 30.0, 4.0, 0.5
+    alpha = math.radians(alpha_deg)
+    table = dict(reference_diameter_m=D, axial_force_coefficient=CA, normal_force_slope_per_rad=CNA,
+                 centre_of_pressure_behind_centroid_m=XCP)
+    r = dict(rocket(mass=mass, inertia=inertia, pitch_deg=alpha_deg, y=10.0, vx=v), aerodynamics=table)
+    theta_dd, x_dd, y_dd = rocket_accelerations_at_start(lone_rocket(r, numerics(0.1), gravity=0.0,
+                                                                     air_density=RHO))
+    q = 0.5 * RHO * v**2
+    area = math.pi * D**2 / 4
+    axial = -q * area * CA * math.cos(alpha)
+    normal = q * area * CNA * math.sin(alpha)
+    c, s = math.cos(alpha), math.sin(alpha)
+    scale = 1e-12 * q * area * CNA  # round-off on the larger of the two forces
+    assert mass * x_dd == pytest.approx(axial * c - normal * s, rel=1e-12, abs=scale)
+    assert mass * y_dd == pytest.approx(axial * s + normal * c, rel=1e-12, abs=scale)
+    assert inertia * theta_dd == pytest.approx(-XCP * normal, rel=1e-12, abs=scale * XCP)
+    # the case tells the two coefficients apart: at zero incidence the drag alone, 20 times smaller than
+    # C_Nα's q·S; at 8° the normal force is 2.8 times the axial one
+    if alpha_deg == 0.0:
+        assert y_dd == 0.0 and theta_dd == 0.0
+    else:
+        assert abs(normal) > 2 * abs(axial)
+
+
 def test_wind_profile_power_law_and_none_below_ground():
     u, href, alpha = 8.0, 10.0, 0.14
     for y in (0.5, 2.0, 10.0, 40.0):
@@ -600,6 +646,35 @@ def test_ground_normal_force_never_pulls_down_and_friction_opposes_sliding():
             assert fx * vx <= 0.0 and abs(fx) <= 0.5 * fy + 1e-12
     # leaving the ground fast from just below it: the damper would pull, the contact gives nothing
     assert ground_force(-1e-4, 0.0, 5.0, 2.0, k, c, 0.5, 0.05) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("end", ["nose", "tail"])
+def test_ground_contact_moment_on_the_rocket_is_r_cross_f_at_the_end_that_slides(end):
+    """A spinning rocket sliding forwards with one end 5 mm into the ground (the nose, pitched down; or the
+    tail, pitched up), no air, no thrust, slack line: the ground pushes and rubs at that end only, at
+    r = arm·(cos θ, sin θ) from the centroid (arm = +nose distance or −l0), so its moment about the centroid
+    is r × F = r_x·F_y − r_y·F_x, friction's part included. F is what the kernel's accelerations say acts
+    besides the weight, m·(ẍ, ÿ + g); its friction is −μ·F_y·tanh(v_x/v_reg) on the sliding speed of the
+    end, v_C + ω × r."""
+    mass, inertia, l0, nose, mu, slip = 4.0, 0.5, 0.5, 0.3, 0.5, 0.05
+    pitch = math.radians(-20.0 if end == "nose" else 20.0)
+    arm = nose if end == "nose" else -l0
+    rx, ry = arm * math.cos(pitch), arm * math.sin(pitch)
+    depth = 0.005
+    vx, omega = 3.0, 0.5  # m/s, rad/s
+    r = dict(rocket(mass=mass, inertia=inertia, l0=l0, pitch_deg=math.degrees(pitch), y=-depth - ry, vx=vx,
+                    pitch_rate_deg=math.degrees(omega)), centroid_to_nose_m=nose)
+    ground = dict(contact_frequency_hz=30.0, damping_ratio=0.7, friction_coefficient=mu, slip_speed_mps=slip)
+    theta_dd, x_dd, y_dd = rocket_accelerations_at_start(lone_rocket(r, numerics(0.1), ground=ground))
+    fx, fy = mass * x_dd, mass * (y_dd + G)
+    other_end = (l0 + nose) * abs(math.sin(pitch)) - depth  # height of the other end: clear of the ground
+    assert other_end > 0.1
+    assert fy > mass * G  # the contact pushes up, harder than the weight (a penalty of 5 mm at 30 Hz)
+    end_vx = vx - omega * ry
+    assert fx == pytest.approx(-mu * fy * math.tanh(end_vx / slip), rel=1e-12)
+    assert inertia * theta_dd == pytest.approx(rx * fy - ry * fx, rel=1e-12)
+    # friction's share of the moment is no round-off here: 22 % (nose) and 15 % (tail)
+    assert abs(ry * fx) > 0.1 * abs(rx * fy - ry * fx)
 
 
 # --- 6. payout from the container ---------------------------------------------------------------------------
@@ -786,6 +861,34 @@ def test_bar_grading_halves_the_segments_towards_each_bar_and_keeps_lengths_and_
                                rtol=1e-12)
 
 
+def test_lumping_puts_half_of_each_segment_on_either_end_and_bars_and_fitting_on_their_nodes():
+    """Section 2.3 and M_d of eq. (35): a segment's mass λ·l goes half to each of its two end nodes, a
+    supporting bar's mass onto its node and the tow fitting's onto P (node 0), so the line holds Σλ·L + bars
+    + fitting. mini_net, meshed at 0.25 m without grading: a 1.5 m rope (6 segments, λ = 0.05 kg/m), two
+    0.5 m net units (2 segments each, λ = 0.3 kg/m) with 0.1 kg bars where the net starts, between its units
+    and where it ends, then a 2 m retaining rope (8 segments, λ = 0.05 kg/m) to the fixing point."""
+    fitting, bar, seg = 0.02, 0.1, 0.25
+    data = mini_net()
+    data["rocket"]["tow_fitting_mass_kg"] = fitting
+    system = rtns.build_system(rtns.load_config(data))
+    density = np.array([0.05] * 6 + [0.3] * 4 + [0.05] * 8)  # per segment, from the tail to the fixing point
+    np.testing.assert_allclose(system.rest_length, seg, rtol=1e-12)
+    bars = [6, 8, 10]
+    np.testing.assert_array_equal(system.bar_nodes, bars)
+    expected = np.zeros(density.size + 1)
+    expected[:-1] += 0.5 * density * seg
+    expected[1:] += 0.5 * density * seg
+    expected[bars] += bar
+    expected[0] += fitting
+    np.testing.assert_allclose(system.node_mass, expected, rtol=1e-12)
+    # the same, written out where sections meet: P, the first bar, the middle bar, the fixing point
+    rope, net = 0.05 * seg, 0.3 * seg
+    np.testing.assert_allclose(system.node_mass[[0, 6, 8, 18]],
+                               [fitting + rope / 2, bar + rope / 2 + net / 2, bar + net, rope / 2], rtol=1e-12)
+    total = 0.05 * 1.5 + 0.3 * 0.5 * 2 + 0.05 * 2.0 + 3 * bar + fitting
+    assert system.node_mass.sum() == pytest.approx(total, rel=1e-12)
+
+
 def test_branch_update_conserves_momentum_and_only_dissipates():
     """relax_branches on a free chain moving at random: internal forces, so Σ m·v is unchanged; the kinetic
     energy it removes is booked (and is ≥ 0 as backward Euler guarantees)."""
@@ -873,6 +976,34 @@ def test_launch_rail_holds_the_pitch_until_the_centroid_has_travelled_its_length
     assert np.interp(exit_time, t, travelled) == pytest.approx(length, abs=3e-3)
     # and then the tow turns it: the pitch moves off the launch angle
     assert np.abs(pitch[t > exit_time + 0.02] - pitch[0]).max() > 0.1
+
+
+def test_launch_rail_accelerates_the_rocket_and_its_tow_point_as_one_body():
+    """On the rail the rocket keeps its pitch θ and the tow point P (mass M_d, held at the tail, eq. 10)
+    moves with it: with a constant thrust F and a slack line, thrust, both weights and the inertia of
+    m0 + M_d give the along-rail acceleration a = F/(m0 + M_d) − g·sin θ, so the centroid travels ½·a·t² and
+    leaves a rail of length L at √(2L/a)."""
+    mass, fitting, thrust, length, pitch_deg = 4.0, 1.0, 100.0, 0.5, 30.0
+    dt = 1e-4
+    r = rocket(mass=mass, pitch_deg=pitch_deg, y=1.0, fitting_mass=fitting)
+    result = rtns.simulate(lone_rocket(r, numerics(0.3, dt=dt, output_interval=1e-3),
+                                       thrust=dict(kind="constant", thrust_N=thrust, burn_time_s=10.0),
+                                       launch_rail=dict(length_m=length)))
+    ds = result.dataset
+    theta = math.radians(pitch_deg)
+    accel = thrust / (mass + fitting) - G * math.sin(theta)  # 15.1 m/s²; 18.9 with m0 alone
+    exit_time = math.sqrt(2 * length / accel)
+    t = ds.time.values
+    dx, dy = ds.rocket_x.values - r["centroid_x_m"], ds.rocket_y.values - r["centroid_y_m"]
+    on = t < exit_time
+    assert on.sum() > 200
+    # RK4 integrates a constant acceleration exactly: round-off only
+    travelled = dx * math.cos(theta) + dy * math.sin(theta)
+    np.testing.assert_allclose(travelled[on], 0.5 * accel * t[on] ** 2, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(-dx[on] * math.sin(theta) + dy[on] * math.cos(theta), 0.0, atol=1e-14)
+    # the rail is left at the first step that starts with the centroid past its length
+    events = {e["event"]: e["time_s"] for e in result.summary()["events"]}
+    assert 0.0 <= events["rocket left the launch rail"] - exit_time < dt
 
 
 # --- 8. energy account --------------------------------------------------------------------------------------
