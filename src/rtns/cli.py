@@ -157,21 +157,22 @@ def _show_warning(message, category, *_args, **_kwargs) -> None:
 
 
 def _terminate(signum, _frame) -> None:
+    print("rtns: terminated", file=sys.stderr)
     raise SystemExit(EXIT_TERMINATED)  # unwinds like Ctrl-C, so staging folders are removed
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    from rtns.simulate import RunWarning
-
     previous = signal.signal(signal.SIGTERM, _terminate)
     with warnings.catch_warnings():
-        # rtns's own warnings, one line each; the libraries' (statics' fallbacks probe singular steps on
-        # purpose) would only bury them
-        warnings.simplefilter("ignore")
-        warnings.simplefilter("always", RunWarning)
-        warnings.showwarning = _show_warning
         try:
+            from rtns.simulate import RunWarning  # numba loads here, inside the reach of Ctrl-C's handling
+
+            # rtns's own warnings, one line each; the libraries' (statics' fallbacks probe singular steps on
+            # purpose) would only bury them
+            warnings.simplefilter("ignore")
+            warnings.simplefilter("always", RunWarning)
+            warnings.showwarning = _show_warning
             return _command(args)
         except (ConfigError, OutputFolderError) as err:
             print(f"rtns: {err}", file=sys.stderr)

@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 # otherwise overflow or stall the run instead of being refused here.
 Coordinate = Annotated[float, Field(ge=-1e5, le=1e5, description="m")]
 Speed = Annotated[float, Field(ge=-1e4, le=1e4, description="m/s")]
-Length = Annotated[float, Field(gt=0, le=1e5, description="m")]
+Length = Annotated[float, Field(ge=1e-6, le=1e5, description="m")]
 Coefficient = Annotated[float, Field(ge=0, le=1e3)]
 DampingRatio = Annotated[float, Field(ge=0, le=10)]
 Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
@@ -317,7 +317,7 @@ class Numerics(Strict):
     dt_s: float | None = Field(
         None, ge=1e-12, le=1.0, description="fixed step; None: the stable-step rule (rtns.core.stepping)"
     )
-    safety_factor: float = Field(0.5, gt=0, le=1, description="fraction of the integrator's stability limit")
+    safety_factor: float = Field(0.5, ge=0.01, le=1, description="fraction of the integrator's stability limit")
     t_end_s: float = Field(10.0, gt=0, le=1e5)
     output_interval_s: float = Field(1e-3, ge=1e-7, le=1e3)
     stop_at_landing: bool = True

@@ -210,7 +210,7 @@ def _check_anchors_above_ground(config: SystemConfig) -> None:
         if config.fixing_point.y_m < 0:
             below.append(("fixing_point.y_m", config.fixing_point.y_m, "the fixing point"))
         if config.container is not None and config.release.hold_supporting_bars and config.container.rail_height_m < 0:
-            below.append(("container.rail_height_m", config.container.rail_height_m, "the supporting bars' rails"))
+            below.append(("container.rail_height_m", config.container.rail_height_m, "the rail the supporting bars hang on"))
         if config.stowage is not None and config.stowage.mouth_y_m < 0:
             below.append(("stowage.mouth_y_m", config.stowage.mouth_y_m, "the container mouth"))
     if below:

@@ -1,0 +1,108 @@
+"""A run interrupted at a random moment (Ctrl-C, SIGTERM, SIGKILL) leaves its output folder holding either the
+older complete result or the new complete one, nothing else; the folder is written whole by one rename."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rtns.cli import OUTPUT_FILES
+from rtns.results.files import MARKER, OutputFolderError, staged_folder
+
+RUN = ["--preset", "prototype", "--t-end", "0.2", "--quiet"]
+PRODUCED = set(OUTPUT_FILES) - {"deployment.gif"} | {MARKER}  # what `simulate` without --animate writes
+
+
+def _command(out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "rtns.cli", "simulate", *RUN, "--out", str(out), *extra]
+
+
+def _snapshot(folder: Path) -> dict[str, bytes] | None:
+    if not folder.exists():
+        return None
+    return {p.name: p.read_bytes() for p in folder.iterdir()}
+
+
+@pytest.fixture(scope="module")
+def older_result(tmp_path_factory) -> tuple[Path, float]:
+    """A complete earlier result (a different flight, so it cannot be mistaken for the new one) and the wall
+    time of one whole run, over which the interrupts are spread."""
+    folder = tmp_path_factory.mktemp("older") / "run"
+    started = time.perf_counter()
+    subprocess.run(_command(folder, "--set", "rocket.launch_angle_deg=20"), check=True, capture_output=True)
+    return folder, time.perf_counter() - started
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["INT", "TERM", "KILL"])
+@pytest.mark.parametrize("start", ["empty", "older"])
+def test_an_interrupted_run_leaves_the_older_result_or_the_new_one(signum, start, older_result, tmp_path):
+    older, whole_run_s = older_result
+    rng = np.random.default_rng([signum, start == "older"])
+    for trial in range(2):
+        out = tmp_path / f"trial{trial}" / "run"
+        if start == "older":
+            shutil.copytree(older, out)
+        before = _snapshot(out)
+        process = subprocess.Popen(_command(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(rng.uniform(0.2, 1.1) * whole_run_s)
+        process.send_signal(signum)
+        _, stderr = process.communicate(timeout=120)
+        after = _snapshot(out)
+        finished = after is not None and after != before
+        if finished:  # the new result, whole: every file, a summary of the new flight
+            assert set(after) == PRODUCED, sorted(after)
+            summary = json.loads(after["summary.json"])
+            assert summary["stopped"] == "t_end"
+        else:
+            assert after == before
+        if signum != signal.SIGKILL:  # a signal it could catch: it cleans up and says so in one line
+            assert process.returncode in (0, 130, 143), stderr
+            if process.returncode:
+                assert stderr.strip().splitlines() == [f"rtns: {'interrupted' if signum == signal.SIGINT else 'terminated'}"]
+                assert "Traceback" not in stderr
+            assert not [p for p in out.parent.iterdir() if p.name != "run"], "staging left behind"
+    # a killed run's staging folder is removed by the next run into the same folder
+    if signum == signal.SIGKILL:
+        subprocess.run(_command(out), check=True, capture_output=True)
+        assert [p.name for p in out.parent.iterdir()] == ["run"]
+
+
+def test_a_folder_rtns_did_not_write_is_refused_not_replaced(tmp_path):
+    (tmp_path / "thesis.tex").write_text("years of work")
+    with pytest.raises(OutputFolderError, match="did not write"):
+        with staged_folder(tmp_path):
+            pass
+    assert (tmp_path / "thesis.tex").read_text() == "years of work"
+
+
+def test_a_failing_block_leaves_the_older_result_and_no_staging(tmp_path):
+    out = tmp_path / "run"
+    with staged_folder(out) as stage:
+        (stage / "summary.json").write_text("old")
+    with pytest.raises(RuntimeError):
+        with staged_folder(out) as stage:
+            (stage / "summary.json").write_text("new")
+            raise RuntimeError("blew up")
+    assert (out / "summary.json").read_text() == "old"
+    assert sorted(os.listdir(tmp_path)) == ["run"]
+    with staged_folder(out) as stage:
+        (stage / "summary.json").write_text("new")
+    assert (out / "summary.json").read_text() == "new"
+    assert sorted(os.listdir(out)) == [MARKER, "summary.json"]
+
+
+def test_an_output_folder_under_a_file_is_refused_before_the_run(tmp_path):
+    (tmp_path / "file").write_text("")
+    with pytest.raises(OutputFolderError, match="cannot write the output folder"):
+        with staged_folder(tmp_path / "file" / "run"):
+            pytest.fail("the block must not run")
