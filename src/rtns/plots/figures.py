@@ -42,6 +42,7 @@ EVENT_COLOURS = {  # colour of each kind of event; its legend label is the kind'
     EventKind.LINE_BROKE_AWAY: "tab:purple",
     EventKind.RAIL_EXIT: "tab:green",
     EventKind.BAR_RELEASED: "tab:blue",
+    EventKind.FIRST_UNIT_OUT: "tab:cyan",
     EventKind.BURNOUT: "tab:orange",
     EventKind.RETAINING_TAUT: "goldenrod",
     EventKind.LANDED: "tab:brown",

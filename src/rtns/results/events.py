@@ -14,6 +14,7 @@ class EventKind(enum.Enum):
     LINE_BROKE_AWAY = "line broke away from the container"
     RAIL_EXIT = "rocket left the launch rail"
     BAR_RELEASED = "supporting bar released"
+    FIRST_UNIT_OUT = "first net unit out of the container"
     BURNOUT = "burnout"
     RETAINING_TAUT = "retaining rope taut"
     LANDED = "rocket landed"
@@ -34,11 +35,22 @@ class Event:
         return {"event": self.name, "time_s": self.time_s}
 
 
+def first_unit_out(bar_release_times: list[float | None]) -> float | None:
+    """t1, the paper's "first of the six net units is fully pulled out of the container": the release of the
+    second supporting bar, the one that closes the first net unit. Paid out through the container mouth, a
+    stowed bar is released when its node enters the line at the mouth, so by then the whole of the first
+    unit's belt has left the container; hung on rails, when that bar leaves its rails (the unit's last bar off
+    its rails). None with fewer than two bars, or when the second was never held (bars free from t = 0)."""
+    return bar_release_times[1] if len(bar_release_times) >= 2 else None
+
+
 def run_events(bar_release_times: list[float | None], burnout_s: float | None, t_last: float,
                track: dict[str, float]) -> list[Event]:
     """Events in time order from the kernel's event times (``track``, rtns.core.integrators.TRACK_FIELDS),
     each bar's release time (None: never) and the motor's burnout (listed if the run reached it)."""
     found = [Event(EventKind.BAR_RELEASED, t, k + 1) for k, t in enumerate(bar_release_times) if t is not None]
+    if (t1 := first_unit_out(bar_release_times)) is not None:
+        found.append(Event(EventKind.FIRST_UNIT_OUT, t1))
     if burnout_s is not None and burnout_s <= t_last:
         found.append(Event(EventKind.BURNOUT, burnout_s))
     for kind, key in ((EventKind.LINE_BROKE_AWAY, "break_away_time"), (EventKind.RAIL_EXIT, "rail_exit_time"),

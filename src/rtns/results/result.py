@@ -17,8 +17,9 @@ import xarray as xr
 from rtns.config.schema import SystemConfig
 from rtns.core.equations import ROCKET_DOF
 from rtns.physics.thrust import thrust_at
-from rtns.results.events import Event, run_events
+from rtns.results.events import Event, first_unit_out, run_events
 from rtns.results.files import atomic_write
+from rtns.results.phases import PHASE_QUANTITIES, phase_averages
 from rtns.system.assembly import System
 
 
@@ -69,6 +70,29 @@ class Result:
         """Events in time order, as the summary lists them."""
         return [event.as_dict() for event in self.event_list()]
 
+    def characteristic_times(self) -> dict[str, float | None]:
+        """The paper's t_w, t1, t2 and t3 found in this run (None: not reached)."""
+        releases = self.bar_release_times_s
+        return {
+            "first_bar_release_s": releases[0] if releases else None,
+            "first_unit_out_s": first_unit_out(releases),
+            "burnout_s": self.system.burnout_s,
+            "retaining_rope_taut_s": _finite(self.info.track["retaining_taut_time"]),
+        }
+
+    def phase_averages(self, bounds_s: list[float | None] | None = None) -> dict[str, list] | None:
+        """Averages of the rocket's speed, v_x, v_y and pitch over the phases between ``bounds_s`` (default the
+        paper's 0–t1–t2–t3 of this run); None without a rocket. A phase the run does not cover averages to
+        None (rtns.results.phases)."""
+        if self.system.rocket is None:
+            return None
+        if bounds_s is None:
+            times = self.characteristic_times()
+            bounds_s = [0.0, times["first_unit_out_s"], times["burnout_s"], times["retaining_rope_taut_s"]]
+        ds = self.dataset
+        return phase_averages(ds.time.values, {name: ds[var].values for name, var in PHASE_QUANTITIES.items()},
+                              bounds_s)
+
     def summary(self) -> dict[str, Any]:
         track, info = self.info.track, self.info
         releases = self.bar_release_times_s
@@ -84,9 +108,8 @@ class Result:
             "apex_time_s": rocket_value("apex_time"),
             "apex_x_m": rocket_value("apex_x"),
             "bar_release_times_s": releases,
-            "first_bar_release_s": releases[0] if releases else None,
-            "burnout_s": self.system.burnout_s,
-            "retaining_rope_taut_s": _finite(track["retaining_taut_time"]),
+            **self.characteristic_times(),
+            "phase_averages": self.phase_averages(),
             "max_speed_mps": rocket_value("max_speed"),
             "max_speed_time_s": rocket_value("max_speed_time"),
             "max_vx_mps": rocket_value("max_vx"),
