@@ -17,7 +17,7 @@ EXIT_INPUT = 2
 EXIT_BLOW_UP = 3
 
 OUTPUT_FILES = ("result.nc", "summary.json", "ballistic_curve.png", "rocket_states.png", "wire_rope_tension.png",
-                "deployment.png", "deployment.gif")
+                "deployment.png", "deployment.gif", "report.html")
 
 KEY_RESULTS = [
     ("flight_time_s", "flight time", "s"),
@@ -51,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--animate", action="store_true", help="also write deployment.gif")
     sim.add_argument("--until-rest", action="store_true", help="go on after landing until the system is still")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.add_argument("--report", action="store_true", help="also write report.html (figures and animation)")
     conv = sub.add_parser(
         "convergence", help="rerun with dt/2, the segment length halved (--refinements times) and the launcher "
         "moved 1 mm; compare"
@@ -63,6 +64,13 @@ def _parser() -> argparse.ArgumentParser:
                       help="halvings of the segment length, each compared with the mesh before (default 2)")
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
     sub.add_parser("presets", help="list the shipped presets")
+    comp = sub.add_parser("compare", help="compare a run with flight tests: comparison.json/.md/.csv, figures, "
+                          "report.html")
+    comp.add_argument("run_dir", type=Path, help="a folder written by rtns simulate (summary.json, result.nc)")
+    comp.add_argument("--tests", required=True, type=Path, help="campaign file (docs/campaign-format.md)")
+    comp.add_argument("--out", required=True, type=Path, help="output folder")
+    comp.add_argument("--phases", type=_times, metavar="T0,T1,...",
+                      help="phase bounds in s (default: the campaign's phases, else the run's 0,t1,t2,t3)")
     return parser
 
 
@@ -100,10 +108,15 @@ def _simulate(args) -> int:
         print(f"rtns: {err}", file=sys.stderr)
         return EXIT_BLOW_UP
     written = [result.to_netcdf(out / "result.nc"), result.write_summary(out / "summary.json")]
-    if not args.no_plots or args.animate:
+    if not args.no_plots or args.animate or args.report:
         from rtns.plots.figures import save_all
 
-        written += save_all(result, out, animate=args.animate)
+        written += save_all(result, out, animate=args.animate or args.report)
+    if args.report:
+        from rtns.config.writing import to_toml
+        from rtns.plots.report import write_run_report
+
+        written.append(write_run_report(result.summary(), to_toml(config), out, written[2:]))
     summary = result.summary()
     print(f"{config.name}: {summary['stopped']} after {summary['steps']} steps")
     for key, label, unit in KEY_RESULTS:
@@ -137,6 +150,29 @@ def _convergence(args) -> int:
     return EXIT_NOT_CONVERGED if failed else 0
 
 
+def _times(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated times in s, got {text!r}") from None
+
+
+def _compare(args) -> int:
+    from rtns.analysis.campaign import read_campaign
+    from rtns.analysis.compare import compare, load_run, write_comparison
+
+    campaign = read_campaign(args.tests)
+    run = load_run(args.run_dir)
+    comparison = compare(run.summary, run.dataset, campaign, args.phases)
+    for name, row in comparison["factors"].items():
+        if row["error_min"] is not None:
+            print(f"  {name:<30} simulation {row['simulation']:.5g}, error {row['error_min']:+.4g} … "
+                  f"{row['error_max']:+.4g} {row['unit']}")
+    for path in write_comparison(comparison, run, campaign, args.out):
+        print(f"  wrote {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -146,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "convergence":
             return _convergence(args)
+        if args.command == "compare":
+            return _compare(args)
         return _simulate(args)
     except ConfigError as err:
         print(f"rtns: {err}", file=sys.stderr)

@@ -93,7 +93,12 @@ def ballistic_curve(result: Result, ax: Axes | None = None, tests: dict[str, Seq
     """Rocket centroid height against range, apex and landing marked; ``tests`` (lists ``range_Xmax_m`` and
     ``apex_Ymax_m``) overlays flight-test landings and the band of their apexes."""
     fig, ax = _new_axes(ax, (8, 4.5))
-    ds, summary = result.dataset, result.summary()
+    draw_ballistic(ax, result.dataset, result.summary(), result.config.name, tests)
+    return fig
+
+
+def draw_ballistic(ax: Axes, ds, summary: dict, name: str, tests: dict[str, Sequence[float]] | None = None) -> None:
+    """The ballistic curve of a run's dataset and summary into ``ax`` (see ballistic_curve)."""
     ax.plot(ds.rocket_x, ds.rocket_y, color=ROCKET_COLOUR, label="rocket centroid")
     ax.axhline(0.0, color="0.3", linewidth=0.8)
     if summary["apex_m"] is not None:
@@ -108,11 +113,10 @@ def ballistic_curve(result: Result, ax: Axes | None = None, tests: dict[str, Seq
             ax.plot(ranges, np.zeros(len(ranges)), "x", color="k", label="flight tests: landing")
         if apexes:
             ax.axhspan(min(apexes), max(apexes), color="tab:red", alpha=0.12, label="flight tests: apex range")
-    ax.set(xlabel="x (m)", ylabel="y (m)", title=f"Ballistic curve of the rocket centroid — {result.config.name}")
+    ax.set(xlabel="x (m)", ylabel="y (m)", title=f"Ballistic curve of the rocket centroid — {name}")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.4)
     ax.legend(fontsize="small")
-    return fig
 
 
 def rocket_states(result: Result) -> Figure:
@@ -323,7 +327,7 @@ _animate = animate  # save_all's `animate` flag shadows the function
 # --- everything at once -------------------------------------------------------------------------------------
 
 
-def _save_png(fig: Figure, path: Path) -> Path:
+def save_png(fig: Figure, path: Path) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=DPI))
 
 
@@ -340,7 +344,7 @@ def save_all(result: Result, out_dir: str | Path, animate: bool = False) -> list
             *builders,
         ]
     # Figures made without pyplot are freed with their last reference; nothing to close.
-    paths = [_save_png(build(result), out_dir / f"{name}.png") for name, build in builders]
+    paths = [save_png(build(result), out_dir / f"{name}.png") for name, build in builders]
     if animate:
         paths.append(_animate(result, out_dir / "deployment.gif"))
     return paths
