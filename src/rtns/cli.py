@@ -1,7 +1,7 @@
 """Command line: a thin layer over the Python API (parse, call, print, set the exit status).
 
 Exit status: 0 success, 1 a convergence study outside its tolerances, 2 bad input (configuration, files),
-3 a run that blew up numerically.
+3 a run that blew up numerically, 130 a calibration interrupted (its best so far kept).
 """
 
 from __future__ import annotations
@@ -30,6 +30,9 @@ KEY_RESULTS = [
     ("dt_s", "time step", "s"),
     ("wall_time_s", "integration wall time", "s"),
 ]
+
+
+EXIT_INTERRUPTED = 130
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -71,6 +74,21 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("--out", required=True, type=Path, help="output folder")
     comp.add_argument("--phases", type=_times, metavar="T0,T1,...",
                       help="phase bounds in s (default: the campaign's phases, else the run's 0,t1,t2,t3)")
+    cal = sub.add_parser("calibrate", help="fit parameters to flight tests: calibrated.toml, calibration.json, "
+                         "report; Ctrl-C keeps the best so far, rerunning resumes")
+    cal.add_argument("config", nargs="?", help="TOML system description")
+    cal.add_argument("--preset", help="a shipped preset instead of a file")
+    cal.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="override a field")
+    cal.add_argument("--tests", required=True, type=Path, help="campaign file (docs/campaign-format.md)")
+    cal.add_argument("--vary", action="append", default=[], metavar="PATH=LOW:HIGH", help="a parameter to fit")
+    cal.add_argument("--target", action="append", default=[], metavar="FACTOR[=WEIGHT]", help="a factor to match")
+    cal.add_argument("--out", required=True, type=Path, help="output folder (also holds the evaluation cache)")
+    cal.add_argument("--workers", type=int, help="parallel simulations (default: the machine's cores)")
+    cal.add_argument("--popsize", type=int, default=8, help="global search: population per parameter")
+    cal.add_argument("--maxiter", type=int, default=10, help="global search: generations")
+    cal.add_argument("--local-evaluations", type=int, default=20, help="local search: evaluations")
+    cal.add_argument("--seed", type=int, default=1, help="global search seed (a rerun resumes with the same)")
+    cal.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -173,8 +191,33 @@ def _compare(args) -> int:
     return 0
 
 
+def _calibrate(args) -> int:
+    from rtns.analysis.calibration import Parameter, Target, calibrate, write_calibration
+    from rtns.analysis.campaign import read_campaign
+
+    if (args.config is None) == (args.preset is None):
+        raise ConfigError("give a configuration file or --preset NAME (not both)")
+    config = load_config(args.config, preset=args.preset, overrides=args.set)
+    campaign = read_campaign(args.tests)
+    found = calibrate(config, campaign, [Parameter.parse(v) for v in args.vary],
+                      [Target.parse(t) for t in args.target], args.out, workers=args.workers, popsize=args.popsize,
+                      maxiter=args.maxiter, local_evaluations=args.local_evaluations, seed=args.seed,
+                      progress=not args.quiet)
+    for path in write_calibration(found, config, args.out, " ".join(["rtns", *args.argv])):
+        print(f"  wrote {path}")
+    for parameter, value in zip(found.parameters, found.best):
+        print(f"  {parameter.path} = {value:.6g}")
+    for warning in found.warnings:
+        print(f"rtns: warning: {warning}", file=sys.stderr)
+    if found.interrupted:
+        print("rtns: interrupted: kept the best found so far; the same command resumes", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
     try:
         if args.command == "presets":
             for name, description in list_presets().items():
@@ -184,6 +227,8 @@ def main(argv: list[str] | None = None) -> int:
             return _convergence(args)
         if args.command == "compare":
             return _compare(args)
+        if args.command == "calibrate":
+            return _calibrate(args)
         return _simulate(args)
     except ConfigError as err:
         print(f"rtns: {err}", file=sys.stderr)

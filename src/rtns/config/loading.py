@@ -80,6 +80,19 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str,
     return data
 
 
+def field_value(data: dict[str, Any], path: str) -> Any:
+    """The value at a dotted path (lists indexed by position or name, as in overrides); None if unset."""
+    node: Any = data
+    for key in path.split("."):
+        if isinstance(node, list):
+            node = node[_list_index(node, key, path)]
+        elif isinstance(node, dict):
+            node = node.get(key)
+        else:
+            return None
+    return node
+
+
 def _descend(node: Any, key: str, where: str) -> Any:
     if isinstance(node, dict):
         return node.setdefault(key, {})

@@ -59,6 +59,7 @@ class Page:
     figures: list[Figure] = field(default_factory=list)
     animation: Path | None = None
     configuration_toml: str = ""
+    show_animation: bool = True  # a page about a flight says where its animation is when it has none
 
 
 def phase_name(bounds: list, k: int) -> str:
@@ -132,12 +133,12 @@ def html_page(page: Page) -> str:
         parts.append("<h2>Figures</h2>")
         parts += [f'<figure><img src="{_data_uri(f.path)}" alt="{html.escape(f.caption)}">'
                   f"<figcaption>{html.escape(f.caption)}</figcaption></figure>" for f in page.figures]
-    parts.append("<h2>Deployment</h2>")
     if page.animation is not None:
-        parts.append(f'<figure><img src="{_data_uri(page.animation)}" alt="deployment animation">'
-                     "<figcaption>the whole system during the flight</figcaption></figure>")
-    else:
-        parts.append('<p class="note">no animation: simulate with --animate (or --report) to include it</p>')
+        parts.append(f'<h2>Deployment</h2><figure><img src="{_data_uri(page.animation)}" '
+                     'alt="deployment animation"><figcaption>the whole system during the flight</figcaption></figure>')
+    elif page.show_animation:
+        parts.append('<h2>Deployment</h2><p class="note">no animation: simulate with --animate (or --report) '
+                     "to include it</p>")
     if page.configuration_toml:
         parts.append("<h2>Configuration used</h2><details open><summary>TOML, as rtns simulate reads it"
                      f"</summary><pre>{html.escape(page.configuration_toml)}</pre></details>")
