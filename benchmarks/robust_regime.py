@@ -34,7 +34,7 @@ import numpy as np
 import rtns
 from rtns.analysis.convergence import compare, halved
 from rtns.config.loading import ConfigError
-from rtns.simulate import SimulationError
+from rtns.simulation import SimulationError
 
 FLIGHT_TESTS = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "flight_tests.json"
 # the six flight tests' spans (max − min) if the reference file lacks the per-run numbers

@@ -21,7 +21,7 @@ def preset_error(*overrides: str) -> str:
     [
         ("rocket.mass_kg=-4", "rocket.mass_kg", "≥ 0.001"),
         ("rocket.mass_kg=nan", "rocket.mass_kg", "finite"),
-        ("sections.net.length_m=0", "sections.2.length_m", "> 0"),
+        ("sections.net.length_m=0", "sections.2.length_m", "≥ 1e-06"),
         ("sections.wire_rope.modulus_GPa=-1", "sections.0.modulus_GPa", "> 0"),
         ("sections.net.supporting_bar_mass_kg=-1", "sections.2.supporting_bar_mass_kg", "≥ 0"),
         ("rocket.launch_angle_deg=95", "rocket.launch_angle_deg", "< 90"),

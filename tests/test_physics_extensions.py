@@ -25,7 +25,7 @@ from rtns.core.equations import N_LATCHES, N_POWER, P_AERO, P_DAMPING, P_ELASTIC
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
 from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, maxwell_branch, stored_energy, tension
-from rtns.simulate import initial_state, make_model
+from rtns.simulation import initial_state, make_model
 from chains import lone_rocket, numerics, rocket
 
 G = 9.80665

@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 import rtns
 from rtns.config.loading import apply_overrides, preset_path, read_toml
 from rtns.core import equations, kinds
-from rtns.simulate import initial_state, make_model
+from rtns.simulation import initial_state, make_model
 from rtns.system import statics
 from rtns.system.assembly import build_system, statics_forces
 

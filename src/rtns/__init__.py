@@ -18,9 +18,9 @@ _PUBLIC = {
     "load_config": "rtns.config.loading",
     "SystemConfig": "rtns.config.schema",
     "Result": "rtns.results.result",
-    "RunWarning": "rtns.simulate",
-    "SimulationError": "rtns.simulate",
-    "simulate": "rtns.simulate",
+    "RunWarning": "rtns.simulation",
+    "SimulationError": "rtns.simulation",
+    "simulate": "rtns.simulation",
     "System": "rtns.system.assembly",
     "build_system": "rtns.system.assembly",
 }

@@ -1,7 +1,8 @@
 """Command line: a thin layer over the Python API (parse, call, print, set the exit status).
 
 Exit status: 0 success, 1 a convergence study outside its tolerances, 2 bad input (configuration, files,
-a run refused before it starts), 3 a run that blew up numerically, 130 interrupted (Ctrl-C), 143 terminated.
+a run refused before it starts), 3 a run that blew up numerically, 130 interrupted (Ctrl-C; a calibration keeps
+its best so far), 143 terminated.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
 
 OUTPUT_FILES = ("result.nc", "summary.json", "ballistic_curve.png", "rocket_states.png", "wire_rope_tension.png",
-                "deployment.png", "deployment.gif")
+                "deployment.png", "deployment.gif", "report.html")
 
 KEY_RESULTS = [
     ("flight_time_s", "flight time", "s"),
@@ -67,6 +68,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--force", action="store_true",
                      help="run what is otherwise refused: a fixed step past the stability bound, a run estimated "
                      "to take more than 10 minutes")
+    sim.add_argument("--report", action="store_true", help="also write report.html (figures and animation)")
     conv = sub.add_parser(
         "convergence", help="rerun with dt/2, the segment length halved (--refinements times) and the launcher "
         "moved 1 mm; compare"
@@ -80,6 +82,28 @@ def _parser() -> argparse.ArgumentParser:
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
     conv.add_argument("--force", action="store_true", help="run even runs estimated to take long")
     sub.add_parser("presets", help="list the shipped presets")
+    comp = sub.add_parser("compare", help="compare a run with flight tests: comparison.json/.md/.csv, figures, "
+                          "report.html")
+    comp.add_argument("run_dir", type=Path, help="a folder written by rtns simulate (summary.json, result.nc)")
+    comp.add_argument("--tests", required=True, type=Path, help="campaign file (docs/campaign-format.md)")
+    comp.add_argument("--out", required=True, type=_folder, help="output folder, replaced whole when done")
+    comp.add_argument("--phases", type=_times, metavar="T0,T1,...",
+                      help="phase bounds in s (default: the campaign's phases, else the run's 0,t1,t2,t3)")
+    cal = sub.add_parser("calibrate", help="fit parameters to flight tests: calibrated.toml, calibration.json, "
+                         "report; Ctrl-C keeps the best so far, rerunning resumes")
+    cal.add_argument("config", nargs="?", help="TOML system description")
+    cal.add_argument("--preset", help="a shipped preset instead of a file")
+    cal.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="override a field")
+    cal.add_argument("--tests", required=True, type=Path, help="campaign file (docs/campaign-format.md)")
+    cal.add_argument("--vary", action="append", default=[], metavar="PATH=LOW:HIGH", help="a parameter to fit")
+    cal.add_argument("--target", action="append", default=[], metavar="FACTOR[=WEIGHT]", help="a factor to match")
+    cal.add_argument("--out", required=True, type=_folder, help="output folder (also holds the evaluation cache)")
+    cal.add_argument("--workers", type=int, help="parallel simulations (default: the machine's cores)")
+    cal.add_argument("--popsize", type=int, default=8, help="global search: population per parameter")
+    cal.add_argument("--maxiter", type=int, default=10, help="global search: generations")
+    cal.add_argument("--local-evaluations", type=int, default=20, help="local search: evaluations")
+    cal.add_argument("--seed", type=int, default=1, help="global search seed (a rerun resumes with the same)")
+    cal.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -102,20 +126,29 @@ def _overrides(args) -> list[str]:
     return items
 
 
-def _simulate(args) -> int:
-    from rtns.simulate import SimulationError, simulate  # numba loads only when a run is asked for
-
+def _config(args, overrides: list[str]):
     if (args.config is None) == (args.preset is None):
         raise ConfigError("give a configuration file or --preset NAME (not both)")
-    config = load_config(args.config, preset=args.preset, overrides=_overrides(args))
+    return load_config(args.config, preset=args.preset, overrides=overrides)
+
+
+def _simulate(args) -> int:
+    from rtns.simulation import SimulationError, simulate  # numba loads only when a run is asked for
+
+    config = _config(args, _overrides(args))
     try:
         with staged_folder(args.out, OUTPUT_FILES) as stage:  # DIR keeps its older result until this ends
             result = simulate(config, progress=not args.quiet, force=args.force)
             written = [result.to_netcdf(stage / "result.nc"), result.write_summary(stage / "summary.json")]
-            if not args.no_plots or args.animate:
+            if not args.no_plots or args.animate or args.report:
                 from rtns.plots.figures import save_all
 
-                written += save_all(result, stage, animate=args.animate)
+                written += save_all(result, stage, animate=args.animate or args.report)
+            if args.report:
+                from rtns.config.writing import to_toml
+                from rtns.plots.report import write_run_report
+
+                written.append(write_run_report(result.summary(), to_toml(config), stage, written[2:]))
     except SimulationError as err:
         print(f"rtns: {err} ({args.out} is unchanged)", file=sys.stderr)
         return EXIT_BLOW_UP
@@ -132,11 +165,9 @@ def _simulate(args) -> int:
 
 def _convergence(args) -> int:
     from rtns.analysis.convergence import convergence_study, report
-    from rtns.simulate import SimulationError, simulate
+    from rtns.simulation import SimulationError, simulate
 
-    if (args.config is None) == (args.preset is None):
-        raise ConfigError("give a configuration file or --preset NAME (not both)")
-    config = load_config(args.config, preset=args.preset, overrides=args.set)
+    config = _config(args, args.set)
     try:
         base, runs, comparisons = convergence_study(
             config, partial(simulate, force=args.force), args.rel_tol, args.time_tol,
@@ -161,12 +192,62 @@ def _terminate(signum, _frame) -> None:
     raise SystemExit(EXIT_TERMINATED)  # unwinds like Ctrl-C, so staging folders are removed
 
 
+def _times(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated times in s, got {text!r}") from None
+
+
+def _compare(args) -> int:
+    from rtns.analysis.campaign import read_campaign
+    from rtns.analysis.compare import compare, load_run, write_comparison
+
+    if args.out.resolve() == args.run_dir.resolve():
+        raise ConfigError("--out: the comparison goes into a folder of its own, not into the run's folder")
+    campaign = read_campaign(args.tests)
+    run = load_run(args.run_dir)
+    comparison = compare(run.summary, run.dataset, campaign, args.phases)
+    for name, row in comparison["factors"].items():
+        if row["error_min"] is not None:
+            print(f"  {name:<30} simulation {row['simulation']:.5g}, error {row['error_min']:+.4g} … "
+                  f"{row['error_max']:+.4g} {row['unit']}")
+    with staged_folder(args.out) as stage:
+        written = write_comparison(comparison, run, campaign, stage)
+    for path in written:
+        print(f"  wrote {args.out / path.name}")
+    return 0
+
+
+def _calibrate(args) -> int:
+    from rtns.analysis.calibration import Parameter, Target, calibrate, write_calibration
+    from rtns.analysis.campaign import read_campaign
+
+    config = _config(args, args.set)
+    campaign = read_campaign(args.tests)
+    found = calibrate(config, campaign, [Parameter.parse(v) for v in args.vary],
+                      [Target.parse(t) for t in args.target], args.out, workers=args.workers, popsize=args.popsize,
+                      maxiter=args.maxiter, local_evaluations=args.local_evaluations, seed=args.seed,
+                      progress=not args.quiet)
+    for path in write_calibration(found, config, args.out, " ".join(["rtns", *args.argv])):
+        print(f"  wrote {path}")
+    for parameter, value in zip(found.parameters, found.best):
+        print(f"  {parameter.path} = {value:.6g}")
+    for warning in found.warnings:
+        print(f"rtns: warning: {warning}", file=sys.stderr)
+    if found.interrupted:
+        print("rtns: interrupted: kept the best found so far; the same command resumes", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
     previous = signal.signal(signal.SIGTERM, _terminate)
     with warnings.catch_warnings():
         try:
-            from rtns.simulate import RunWarning  # numba loads here, inside the reach of Ctrl-C's handling
+            from rtns.simulation import RunWarning  # numba loads here, inside the reach of Ctrl-C's handling
 
             # rtns's own warnings, one line each; the libraries' (statics' fallbacks probe singular steps on
             # purpose) would only bury them
@@ -194,6 +275,10 @@ def _command(args) -> int:
         return 0
     if args.command == "convergence":
         return _convergence(args)
+    if args.command == "compare":
+        return _compare(args)
+    if args.command == "calibrate":
+        return _calibrate(args)
     return _simulate(args)
 
 
