@@ -8,11 +8,7 @@ and a refusal is found before the integration starts.
 
 from __future__ import annotations
 
-import contextlib
-import io
-import re
 import tempfile
-import time
 import tomllib
 from pathlib import Path
 
@@ -20,11 +16,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rtns.cli import main
+from cli_runs import assert_clean_ending, run_cli
 from rtns.config.loading import preset_path
 
-SHORT_RUN = ["--t-end", "0.02", "--no-plots", "--quiet"]
-TIME_CAP_S = 60.0  # a refusal comes before the integration; an accepted run is a 20 ms flight
 HOSTILE_VALUES = [
     "0", "-1", "1e300", "-1e300", "1e-300", "nan", "inf", "-inf", "true", '"4.0"', "[]", "{}", "1" + "0" * 300,
     "0.5", "1e9", "-0.0", '"wire_rope"', "[1, 2]",
@@ -46,28 +40,6 @@ def _numeric_paths(data, prefix="") -> list[str]:
 
 PROTOTYPE = tomllib.loads(preset_path("prototype").read_text())
 NUMERIC_PATHS = _numeric_paths(PROTOTYPE)
-
-
-def run_cli(args: list[str]) -> tuple[int, str, float]:
-    out = tempfile.mkdtemp(prefix="rtns-hostile-")
-    stderr, stdout = io.StringIO(), io.StringIO()
-    started = time.perf_counter()
-    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(stdout):
-        code = main([*args, "--out", str(Path(out) / "run"), *SHORT_RUN])
-    return code, stderr.getvalue(), time.perf_counter() - started
-
-
-def assert_clean_ending(code: int, stderr: str, seconds: float) -> None:
-    assert code in (0, 2, 3), stderr
-    assert "Traceback" not in stderr
-    assert seconds < TIME_CAP_S
-    if code:
-        message = [line for line in stderr.splitlines() if not line.startswith("rtns: warning:")]
-        # one line, or a list of fields (several invalid at once) each on its own indented line
-        assert message[0].startswith("rtns: "), stderr
-        assert all(line.startswith("  ") for line in message[1:]), stderr
-        assert len(message[0]) < 600, "a message a person can read, not a dump"
-        assert not re.search(r"\d{40}", stderr), "a number printed as hundreds of digits"
 
 
 def _field_named(path: str, stderr: str) -> bool:
