@@ -13,7 +13,7 @@ The names load on first use, so that ``import rtns`` (and the command line's sta
 from importlib import import_module
 
 _PUBLIC = {
-    "ConfigError": "rtns.config.loading",
+    "ConfigError": "rtns.config.errors",
     "list_presets": "rtns.config.loading",
     "load_config": "rtns.config.loading",
     "SystemConfig": "rtns.config.schema",

@@ -14,7 +14,7 @@ import warnings
 from functools import partial
 from pathlib import Path
 
-from rtns.config.loading import ConfigError, list_presets, load_config
+from rtns.config.errors import ConfigError
 from rtns.results.files import OutputFolderError, staged_folder
 
 EXIT_NOT_CONVERGED = 1
@@ -129,6 +129,8 @@ def _overrides(args) -> list[str]:
 def _config(args, overrides: list[str]):
     if (args.config is None) == (args.preset is None):
         raise ConfigError("give a configuration file or --preset NAME (not both)")
+    from rtns.config.loading import load_config
+
     return load_config(args.config, preset=args.preset, overrides=overrides)
 
 
@@ -270,6 +272,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _command(args) -> int:
     if args.command == "presets":
+        from rtns.config.loading import list_presets
+
         for name, description in list_presets().items():
             print(f"{name:<20} {description}")
         return 0

@@ -11,12 +11,9 @@ from typing import Any, Iterable
 
 from pydantic import ValidationError
 
+from rtns.config.errors import ConfigError
 from rtns.config.schema import SystemConfig
 from rtns.config.text import read_text
-
-
-class ConfigError(ValueError):
-    """A configuration that cannot be run; the message names the field(s) and the reason."""
 
 
 PRESET_PACKAGE = "rtns.config.presets"
