@@ -30,11 +30,6 @@ class SimulationError(RuntimeError):
 MTS_RESONANCE = 0.9
 
 
-# the implicit scheme's Newton iterations per step at most (it stops once an update is below 1e-9 of the
-# step's displacement)
-NEWTON_ITERATIONS = 12
-
-
 @dataclass(frozen=True)
 class StepChoice:
     dt: float
@@ -142,11 +137,9 @@ def initial_state(system: System) -> np.ndarray:
 
 def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoice:
     num = config.numerics
-    # the elements whose stiffness the integrator meets explicitly: Verlet's slow ones; for the implicit
-    # scheme only those at a rigidly attached tow point (rtns.core.equations.implicit_forces)
-    explicit = _attached_elements(system) if num.integrator == "implicit" else ~model.sub_stepped
+    slow = ~model.sub_stepped
     rate = highest_rate(system, bridle_stiffness=model.bridle.stiffness, ground_omega2=model.ground.omega2,
-                        elements=explicit)
+                        elements=slow)
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -167,11 +160,6 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
     return StepChoice(dt, sample_every, rate, rule, substeps)
 
 
-def _attached_elements(system: System) -> np.ndarray:
-    attached = system.node_kind == kinds.ATTACHED
-    return attached[:-1] | attached[1:]
-
-
 def _retaining_span(system: System) -> np.ndarray:
     elements = system.retaining_elements
     if elements.size == 0:
@@ -189,7 +177,6 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
     kind = system.node_kind.copy()
     peak = np.zeros(system.n_nodes - 1)
     branch = np.zeros(system.n_nodes - 1)
-    accel = np.zeros(y.size // 2)  # the implicit scheme's acceleration, carried from step to step
     latches = np.zeros(N_LATCHES, dtype=np.int64)
     latches[RAIL_LATCH] = config.launch_rail is not None
     latches[MOUTH_LATCH] = config.stowage is not None
@@ -200,7 +187,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
         else integrators.STOP_AT_LANDING if num.stop_at_landing else integrators.STOP_AT_T_END
     )
     settings = np.array([config.release.threshold_N, config.release.rail_friction_coefficient, num.max_strain,
-                         stop_mode, num.rest_speed_mps, step.substeps, NEWTON_ITERATIONS])
+                         stop_mode, num.rest_speed_mps, step.substeps])
     track = integrators.new_track()
     retaining = _retaining_span(system)
     tow = system.tow_elements.astype(np.int64)
@@ -214,7 +201,7 @@ def simulate(config: SystemConfig, *, progress: bool = False) -> Result:
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
-            model, y, accel, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
+            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
             tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
         )
 

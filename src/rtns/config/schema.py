@@ -294,7 +294,7 @@ class Release(Strict):
 
 
 class Numerics(Strict):
-    integrator: Literal["rk4", "symplectic_euler", "verlet", "implicit"] = "rk4"
+    integrator: Literal["rk4", "symplectic_euler", "verlet"] = "rk4"
     sub_stepped_sections: list[Name] = Field(
         default_factory=list,
         description="verlet only: sections whose elements' elastic forces are integrated with sub-steps "

@@ -84,7 +84,7 @@ def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs, u
         if kind[i] == FREE:
             j = ndof + ROCKET_DOF + 2 * i
             kinetic_before += 0.5 * model.node_mass[i] * (y[j] * y[j] + y[j + 1] * y[j + 1])
-    solve_block_tridiagonal(diag, upper, lower, rhs)
+    _block_thomas(diag, upper, lower, rhs)
     kinetic_after = 0.0
     for i in range(n):
         if kind[i] == FREE:
@@ -102,7 +102,7 @@ def relax_branches(model, y, kind, h, branch, energy, diag, upper, lower, rhs, u
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def solve_block_tridiagonal(diag, upper, lower, rhs):
+def _block_thomas(diag, upper, lower, rhs):
     """Solve the block-tridiagonal system in place: the solution replaces ``rhs``; ``diag`` is overwritten."""
     n = diag.shape[0]
     for i in range(1, n):

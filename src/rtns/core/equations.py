@@ -27,7 +27,7 @@ from numba import njit
 from rtns.core.kinds import ATTACHED, FREE, STOWED
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
-from rtns.physics.tension import tension, tension_slope
+from rtns.physics.tension import tension
 from rtns.physics.thrust import thrust_at
 
 ROCKET_DOF = 3
@@ -229,79 +229,6 @@ def fast_accelerations(model, y, kind, peak, out):
             out[ndof + b] -= fx / model.node_mass[e + 1]
             out[ndof + b + 1] -= fy / model.node_mass[e + 1]
     return power
-
-
-@njit(cache=True, inline="always")
-def _add_block(block, sign, kxx, kxy, kyy):
-    block[0, 0] += sign * kxx
-    block[0, 1] += sign * kxy
-    block[1, 0] += sign * kxy
-    block[1, 1] += sign * kyy
-
-
-@njit(cache=True, fastmath=FAST_MATH)
-def implicit_forces(model, pos, vel, kind, peak, latches, h, beta, gamma, force, diag, upper, lower):
-    """The forces a linearly implicit step solves for (rtns.core.integrators.implicit_step) on the free nodes,
-    into ``force`` (n, 2): every element's elastic law tension (its viscoelastic branch stays explicit) and,
-    while the line pays out, the hold-back of the element leaving the mouth; with h > 0 their Jacobian
-    h²/4·K + h/2·D added into the block-tridiagonal ``diag``, ``upper`` and ``lower`` (as in
-    rtns.core.damping), K = −∂f/∂x (the law's axial slope dT/dl along the element, the geometric stiffness
-    T/l across it) and D = −∂f/∂v (the hold-back's dT/dv along it). An element at a rigidly attached tow
-    point moves the rocket and is left to the explicit forces."""
-    n = pos.shape[0]
-    for i in range(n):
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
-    for e in range(n - 1):
-        if kind[e] == ATTACHED or kind[e + 1] == ATTACHED:
-            continue
-        leaving = leaves_mouth(kind, e)
-        paying_out = leaving and latches[MOUTH_LATCH] == 0
-        # as element_forces: the line stuck in the container is tied to the pile by its length out of the mouth
-        l0 = model.mouth.tie_length if leaving and not paying_out else model.rest_length[e]
-        dx, dy = pos[e + 1, 0] - pos[e, 0], pos[e + 1, 1] - pos[e, 1]
-        length = np.sqrt(dx * dx + dy * dy)
-        if length <= 1e-9 * l0:
-            continue
-        if length <= l0 and not paying_out:
-            continue
-        ux, uy = dx / length, dy / length
-        ldot = (vel[e + 1, 0] - vel[e, 0]) * ux + (vel[e + 1, 1] - vel[e, 1]) * uy
-        damping = 0.0
-        slope = 0.0
-        if paying_out:
-            t = hold_back(model, e, ldot)
-            if ldot > 0.0:
-                damping = 2.0 * model.linear_density[e] * ldot
-                if ldot < model.mouth.slip_speed:
-                    damping += model.mouth.holding_force / model.mouth.slip_speed
-        else:
-            params = law_params(model, e)
-            strain = (length - l0) / l0
-            t = tension(model.law_id[e], params, model.axial_stiffness[e], strain, ldot / l0,
-                        0.0 if leaving else peak[e])
-            if leaving and t >= model.mouth.holding_force:  # the pile holds at most the holding force
-                t = model.mouth.holding_force
-            else:
-                slope = tension_slope(model.law_id[e], params, model.axial_stiffness[e], strain, ldot / l0,
-                                      0.0 if leaving else peak[e]) / l0
-        force[e, 0] += t * ux
-        force[e, 1] += t * uy
-        force[e + 1, 0] -= t * ux
-        force[e + 1, 1] -= t * uy
-        if h <= 0.0:
-            continue
-        along = beta * h * h * slope + gamma * h * damping
-        across = beta * h * h * t / length
-        kxx = across + (along - across) * ux * ux
-        kxy = (along - across) * ux * uy
-        kyy = across + (along - across) * uy * uy
-        if kind[e] == FREE:
-            _add_block(diag[e], 1.0, kxx, kxy, kyy)
-            _add_block(upper[e], -1.0, kxx, kxy, kyy)
-        if kind[e + 1] == FREE:
-            _add_block(diag[e + 1], 1.0, kxx, kxy, kyy)
-            _add_block(lower[e], -1.0, kxx, kxy, kyy)
 
 
 @njit(cache=True, fastmath=FAST_MATH)

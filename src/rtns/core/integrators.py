@@ -15,10 +15,10 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from rtns.core.damping import relax_branches, solve_block_tridiagonal
+from rtns.core.damping import relax_branches
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, implicit_forces,
-    law_params, leaves_mouth, tail_point,
+    MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, law_params, leaves_mouth,
+    tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain
@@ -26,8 +26,7 @@ from rtns.physics.tension import energy_at_peak, loading_strain
 RK4 = 0
 SYMPLECTIC_EULER = 1
 VERLET = 2
-IMPLICIT = 3
-INTEGRATORS = {"rk4": RK4, "symplectic_euler": SYMPLECTIC_EULER, "verlet": VERLET, "implicit": IMPLICIT}
+INTEGRATORS = {"rk4": RK4, "symplectic_euler": SYMPLECTIC_EULER, "verlet": VERLET}
 
 # status codes returned in status[0]
 RUNNING = 0
@@ -39,7 +38,7 @@ AT_REST = 4
 # what ends a run besides t_end (settings[STOP_MODE])
 STOP_AT_T_END, STOP_AT_LANDING, STOP_AT_REST = 0, 1, 2
 # the `settings` array
-(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED, SUBSTEPS, NEWTON) = range(7)
+(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED, SUBSTEPS) = range(6)
 # the `energy` array: integrated power terms (equations.POWER_NAMES), then the kinetic and potential energy
 # given to stowed nodes as they enter the line, and the elastic energy of their pre-stretched elements
 INJECTED, INJECTED_ELASTIC = N_POWER, N_POWER + 1
@@ -231,7 +230,7 @@ def _break_away(model, t, kind, tension, latches, track):
 
 # work arrays of one step, allocated once per call of `advance`
 Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
-                           "stage", "diag", "upper", "lower", "rhs", "unit", "start_force"])
+                           "stage", "diag", "upper", "lower", "rhs", "unit"])
 
 
 @njit(cache=True)
@@ -240,7 +239,7 @@ def new_work(n, size):
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
                 np.empty(size), np.empty((n, 2, 2)), np.empty((m, 2, 2)), np.empty((m, 2, 2)), np.empty((n, 2)),
-                np.empty((m, 2)), np.empty((n, 2)))
+                np.empty((m, 2)))
 
 
 @njit(cache=True)
@@ -318,109 +317,6 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
         y[j] += 0.5 * dt * (w.k3[j] - w.k2[j])
 
 
-# Newmark's average acceleration: second order, A-stable, no numerical damping
-NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5
-
-
-@njit(cache=True)
-def _chain_state(model, y, kind, pos, vel):
-    """The node positions and velocities of y into pos, vel (n, 2); an attached tow point on the tail."""
-    ndof = y.size // 2
-    for i in range(kind.size):
-        j = ROCKET_DOF + 2 * i
-        pos[i, 0], pos[i, 1] = y[j], y[j + 1]
-        vel[i, 0], vel[i, 1] = y[ndof + j], y[ndof + j + 1]
-    if model.has_rocket and kind[0] == ATTACHED:
-        pos[0, 0], pos[0, 1], vel[0, 0], vel[0, 1] = tail_point(y[:ndof], y[ndof:], model.tail_distance)
-
-
-@njit(cache=True)
-def _newmark_velocities(y, predictor, kind, h):
-    """The free nodes' velocities from their positions, v = ṽ + γ·h·a with a = (x − x̃)/(β·h²)."""
-    ndof = y.size // 2
-    for i in range(kind.size):
-        if kind[i] == FREE:
-            j = ROCKET_DOF + 2 * i
-            for d in range(2):
-                a = (y[j + d] - predictor[j + d]) / (NEWMARK_BETA * h * h)
-                y[ndof + j + d] = predictor[ndof + j + d] + NEWMARK_GAMMA * h * a
-
-
-@njit(cache=True)
-def implicit_step(model, t, dt, iterations, y, accel, kind, peak, branch, latches, w):
-    """Implicit-explicit Newmark (Hughes & Liu 1978, average acceleration β = 1/4, γ = 1/2) from y(t) and the
-    scheme's own acceleration a_n, ``accel`` (ndof,), which it replaces by a_{n+1}. The chain's stiff forces f_I (rtns.core.equations.implicit_forces:
-    the elastic tensions, the payout's hold-back) are implicit; everything else, f_E (the rocket's loads,
-    drag, gravity, ground, the strap, the viscoelastic branches), is evaluated at the predictor
-
-        x̃ = x_n + h·v_n + (1/2 − β)·h²·a_n,   ṽ = v_n + (1 − γ)·h·a_n,
-
-    and the free nodes' new acceleration a solves M·a = f_I(x̃ + β·h²·a, ṽ + γ·h·a) + f_E(x̃, ṽ) by Newton's
-    method from the explicit guess, each iteration a block-tridiagonal solve along the chain,
-    (M + β·h²·K + γ·h·D)·δx = residual, O(n); the rocket's acceleration is the explicit one at the predictor.
-    Then x = x̃ + β·h²·a, v = ṽ + γ·h·a. Second order in the position-dependent forces (first in the
-    velocity dependence of the explicit ones, as Verlet's); for the implicit forces A-stable: the chain's
-    axial and transverse stiffness and the hold-back's damping set no step limit; the explicit ones keep
-    ω·dt < 2. At most ``iterations`` Newton iterations, fewer once an update moves no node by more than
-    1e-9 of its step."""
-    ndof = y.size // 2
-    n = kind.size
-    h = dt
-    bh2 = NEWMARK_BETA * h * h
-    for j in range(ndof):
-        w.stage[j] = y[j] + h * y[ndof + j] + (0.5 - NEWMARK_BETA) * h * h * accel[j]
-        w.stage[ndof + j] = y[ndof + j] + (1.0 - NEWMARK_GAMMA) * h * accel[j]
-    evaluate(model, t + h, w.stage, kind, peak, branch, latches, w.k3, w, 1)
-    _chain_state(model, w.stage, kind, w.pos, w.vel)
-    implicit_forces(model, w.pos, w.vel, kind, peak, latches, 0.0, NEWMARK_BETA, NEWMARK_GAMMA,
-                    w.start_force, w.diag, w.upper, w.lower)
-    for j in range(ndof):  # the explicit guess; what the model holds or attaches stays as the predictor has it
-        y[j] = w.stage[j] + bh2 * w.k3[ndof + j]
-        y[ndof + j] = w.stage[ndof + j] + NEWMARK_GAMMA * h * w.k3[ndof + j]
-    for _ in range(iterations):
-        _newmark_velocities(y, w.stage, kind, h)
-        _chain_state(model, y, kind, w.pos, w.vel)
-        for i in range(n):
-            m = model.node_mass[i] if kind[i] == FREE else 1.0
-            w.diag[i, 0, 0], w.diag[i, 0, 1], w.diag[i, 1, 0], w.diag[i, 1, 1] = m, 0.0, 0.0, m
-        for e in range(n - 1):
-            for r in range(2):
-                for c in range(2):
-                    w.upper[e, r, c] = 0.0
-                    w.lower[e, r, c] = 0.0
-        implicit_forces(model, w.pos, w.vel, kind, peak, latches, h, NEWMARK_BETA, NEWMARK_GAMMA,
-                        w.node_force, w.diag, w.upper, w.lower)
-        largest_move = 0.0
-        for i in range(n):
-            j = ROCKET_DOF + 2 * i
-            for d in range(2):
-                if kind[i] == FREE:
-                    move = y[j + d] - w.stage[j + d]
-                    w.rhs[i, d] = (bh2 * (w.node_force[i, d] - w.start_force[i, d] + model.node_mass[i] * w.k3[ndof + j + d])
-                                   - model.node_mass[i] * move)
-                    largest_move = max(largest_move, abs(move))
-                else:
-                    w.rhs[i, d] = 0.0
-        solve_block_tridiagonal(w.diag, w.upper, w.lower, w.rhs)
-        largest_update = 0.0
-        for i in range(n):
-            if kind[i] == FREE:
-                j = ROCKET_DOF + 2 * i
-                for d in range(2):
-                    y[j + d] += w.rhs[i, d]
-                    largest_update = max(largest_update, abs(w.rhs[i, d]))
-        if largest_update <= 1e-9 * largest_move:
-            break
-    _newmark_velocities(y, w.stage, kind, h)
-    for j in range(ndof):
-        accel[j] = w.k3[ndof + j]
-    for i in range(n):
-        if kind[i] == FREE:
-            j = ROCKET_DOF + 2 * i
-            for d in range(2):
-                accel[j + d] = (y[j + d] - w.stage[j + d]) / bh2
-
-
 @njit(cache=True)
 def _step_rules(model, t, y, kind, peak, latches, w, settings, release_time, energy, track):
     """The rules applied at y(t) before a step: the release of held bars (Section 3.3.2), the line's
@@ -441,7 +337,7 @@ def _step_rules(model, t, y, kind, peak, latches, w, settings, release_time, ene
 
 @njit(cache=True)
 def advance(
-    model, y, accel, t0, dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
+    model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
     tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status,
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
@@ -460,7 +356,7 @@ def advance(
     for k in range(n_steps):
         t = t0 + k * dt
         evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
-        if integrator in (VERLET, IMPLICIT) and k > 0:  # the previous step's trapezoid closes at its end state
+        if integrator == VERLET and k > 0:  # the previous step's trapezoid closes at the state it reached
             _add_power(energy, 0.5 * dt, w.power[0])
         bad = _first_non_finite_node(y)
         if bad != -2:
@@ -492,23 +388,13 @@ def advance(
         elif integrator == VERLET:
             _add_power(energy, 0.5 * dt, w.power[0])
             verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, latches, w)
-        elif integrator == IMPLICIT:
-            _add_power(energy, 0.5 * dt, w.power[0])
-            for i in range(n):  # the step starts from the scheme's own acceleration; a node just out, from its force
-                if step0 + k == 0 or release_time[i] == t:
-                    for d in range(2):
-                        accel[ROCKET_DOF + 2 * i + d] = w.k1[y.size // 2 + ROCKET_DOF + 2 * i + d]
-            if step0 + k == 0:
-                for d in range(ROCKET_DOF):
-                    accel[d] = w.k1[y.size // 2 + d]
-            implicit_step(model, t, dt, int(settings[NEWTON]), y, accel, kind, peak, branch, latches, w)
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
             relax_branches(model, y, kind, dt, branch, energy, w.diag, w.upper, w.lower, w.rhs, w.unit)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
-    if integrator in (VERLET, IMPLICIT) and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)
+    if integrator == VERLET and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)
         evaluate(model, t0 + n_steps * dt, y, kind, peak, branch, latches, w.k1, w, 0)
         _add_power(energy, 0.5 * dt, w.power[0])
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0

@@ -26,7 +26,7 @@ import numpy as np
 
 from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 
-STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0, "verlet": 2.0, "implicit": 2.0}
+STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0, "verlet": 2.0}
 
 
 def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,

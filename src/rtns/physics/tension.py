@@ -107,25 +107,6 @@ def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
     return force
 
 
-@njit(cache=True, inline="always")
-def tension_slope(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
-    """dT/dε of :func:`tension` at fixed peak strain and strain rate (N): the axial tangent a linearly
-    implicit step solves with (rtns.core.integrators.implicit_step)."""
-    if strain <= 0.0:
-        return 0.0
-    if law_id == MEMORY:
-        toe = params[0]
-        if strain >= peak_strain:
-            return axial_stiffness * min(strain / toe, 1.0) if toe > 0.0 else axial_stiffness
-        r = strain / peak_strain
-        a = params[1]
-        d = 1.0 + a * r
-        return backbone(params, axial_stiffness, peak_strain) * (1.0 + a) * r * (2.0 + a * r) / (d * d * peak_strain)
-    if law_id == PAPER_HYSTERESIS and strain_rate < 0.0:
-        return axial_stiffness * params[0]
-    return axial_stiffness
-
-
 @njit(cache=True)
 def loading_strain(law_id, params, axial_stiffness, force):
     """Strain at which an element on its loading branch (no memory yet) carries ``force``."""
