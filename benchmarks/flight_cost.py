@@ -7,7 +7,8 @@ Prints measured figures (not a test):
     observed order of the time integration from the default, dt/2 and dt/4 (p = log2 of the ratio of successive
     changes of the flight time and of the range);
   - the mesh series of the convergence study (every segment halved, twice: rtns.analysis.convergence.halved):
-    nodes, step, wall time and its ratio to the default mesh.
+    nodes, step, wall time and its ratio to the default mesh, and what sets the step (the step rule with the
+    section of the fastest node).
 
 Usage: python benchmarks/flight_cost.py [--preset NAME ...] [--skip-paper]   (default: both shipped presets)
 """
@@ -77,6 +78,7 @@ def benchmark(preset: str, skip_paper: bool) -> None:
         print(f"    {label:<8} {s['nodes']:4d} nodes, dt {s['dt_s']:.3g} s, wall {s['wall_time_s']:7.3f} s "
               f"({s['wall_time_s'] / default['wall_time_s']:5.1f} x default), "
               f"{s['cost_ns_per_node_step']:.1f} ns per node per step, flight time {s['flight_time_s']}")
+        print(f"             step set by: {s['step_rule']}")
         config = halved(config)
 
 

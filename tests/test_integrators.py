@@ -99,6 +99,8 @@ def test_verlet_sub_steps_a_stiff_section_and_keeps_second_order():
     # the step stops short of the stiff section's half period (impulse resonance), still 2.3 x RK4's
     assert dt > 2 * reference.summary()["dt_s"]
     assert "sub-steps of stiff" in runs[0].summary()["step_rule"]
+    # the rule names where the fastest node sits: the cap comes from the stiff section's own shortest period
+    assert "shortest period (stiff)" in runs[0].summary()["step_rule"]
     runs.append(rtns.simulate(_stiff_and_soft_line("verlet", dt=dt / 2, sub_stepped=["stiff"])))
     amplitude = np.ptp(x_ref)
     errors = [np.max(np.abs(r.dataset.rocket_x.values - x_ref)) / amplitude for r in runs]

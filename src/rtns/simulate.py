@@ -14,7 +14,7 @@ import numpy as np
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators, kinds
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
-from rtns.core.stepping import align_to_output, highest_rate, stable_step
+from rtns.core.stepping import align_to_output, fastest_node, highest_rate, stable_step
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
 from rtns.system.assembly import System, build_system, ground_stiffness_per_mass
@@ -144,7 +144,7 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
         dt, rule = num.dt_s, "fixed"
     else:
         dt = stable_step(num.integrator, num.safety_factor, rate)
-        rule = f"stable-step rule: {num.safety_factor} x limit / fastest rate"
+        rule = f"stable-step rule: {num.safety_factor} x limit / fastest rate{_set_by(system, model, slow)}"
         if not math.isfinite(dt):
             dt = num.output_interval_s
     dt, sample_every = align_to_output(min(dt, num.output_interval_s), num.output_interval_s)
@@ -154,10 +154,18 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
         if num.dt_s is None and dt > MTS_RESONANCE * math.pi / fast:
             # multiple time stepping pumps energy into the fast modes once the step nears their half period
             dt, sample_every = align_to_output(MTS_RESONANCE * math.pi / fast, num.output_interval_s)
-            rule += f", capped at {MTS_RESONANCE} x half the sub-stepped sections' shortest period"
+            rule += (f", capped at {MTS_RESONANCE} x half the sub-stepped sections' shortest period"
+                     f"{_set_by(system, model, model.sub_stepped, bridle=False)}")
         substeps = max(1, math.ceil(dt / stable_step(num.integrator, num.safety_factor, fast)))
         rule += f", {substeps} sub-steps of {', '.join(num.sub_stepped_sections)}"
     return StepChoice(dt, sample_every, rate, rule, substeps)
+
+
+def _set_by(system: System, model: Model, elements: np.ndarray, bridle: bool = True) -> str:
+    """' (section)': where the node with the fastest rate of the step rule sits."""
+    node = fastest_node(system, bridle_stiffness=model.bridle.stiffness if bridle else 0.0,
+                        ground_omega2=model.ground.omega2 if bridle else 0.0, elements=elements)
+    return f" ({system.node_section[node]})" if node >= 0 else ""
 
 
 def _retaining_span(system: System) -> np.ndarray:

@@ -33,6 +33,20 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
                  elements: np.ndarray | None = None) -> float:
     """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s), counting only the stiffness
     of ``elements`` (a mask; default all) besides the bridle and the ground."""
+    rates = node_rates(system, bridle_stiffness, ground_omega2, elements)
+    return float(rates.max()) if rates.size else 0.0
+
+
+def fastest_node(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+                 elements: np.ndarray | None = None) -> int:
+    """The node whose rate :func:`highest_rate` returns (-1: none moves): what sets the step."""
+    rates = node_rates(system, bridle_stiffness, ground_omega2, elements)
+    return int(np.argmax(rates)) if rates.size and rates.max() > 0 else -1
+
+
+def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+               elements: np.ndarray | None = None) -> np.ndarray:
+    """Each node's Gershgorin rate √(2·Σk/m + ω_g²) (1/s; zero for a node that does not move)."""
     k = system.axial_stiffness / system.rest_length
     if elements is not None:
         k = np.where(elements, k, 0.0)
@@ -45,9 +59,9 @@ def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     if rocket is not None and system.node_kind[0] == ATTACHED:
         mass[0] += rocket.tail_mass()
     moving = np.isin(system.node_kind, (FREE, HELD, ATTACHED, STOWED)) & (mass > 0)
-    if not np.any(moving):
-        return 0.0
-    return float(np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2).max())
+    rates = np.zeros(system.n_nodes)
+    rates[moving] = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2)
+    return rates
 
 
 def stable_step(integrator: str, safety_factor: float, rate_max: float) -> float:
