@@ -29,10 +29,24 @@ from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 STABILITY_LIMIT = {"rk4": 2.785, "symplectic_euler": 2.0, "verlet": 2.0}
 
 
+def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+                 elements: np.ndarray | None = None) -> float:
+    """Bound on the fastest eigenvalue magnitude of the linearised chain (1/s), counting only the stiffness
+    of ``elements`` (a mask; default all) besides the bridle and the ground."""
+    rates = node_rates(system, bridle_stiffness, ground_omega2, elements)
+    return float(rates.max()) if rates.size else 0.0
+
+
+def fastest_node(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
+                 elements: np.ndarray | None = None) -> int:
+    """The node whose rate :func:`highest_rate` returns (-1: none moves): what sets the step."""
+    rates = node_rates(system, bridle_stiffness, ground_omega2, elements)
+    return int(np.argmax(rates)) if rates.size and rates.max() > 0 else -1
+
+
 def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
                elements: np.ndarray | None = None) -> np.ndarray:
-    """Each node's bound ω_i (1/s) on the linearised chain's eigenvalues, counting only the stiffness of
-    ``elements`` (a mask; default all) besides the bridle and the ground; 0 at nodes that do not move."""
+    """Each node's Gershgorin rate √(2·Σk/m + ω_g²) (1/s; zero for a node that does not move)."""
     k = system.axial_stiffness / system.rest_length
     if elements is not None:
         k = np.where(elements, k, 0.0)
@@ -48,13 +62,6 @@ def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0
     rates = np.zeros(system.n_nodes)
     rates[moving] = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2)
     return rates
-
-
-def highest_rate(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
-                 elements: np.ndarray | None = None) -> float:
-    """r_max: the largest of :func:`node_rates`."""
-    rates = node_rates(system, bridle_stiffness, ground_omega2, elements)
-    return float(rates.max()) if rates.size else 0.0
 
 
 def stable_step(integrator: str, safety_factor: float, rate_max: float) -> float:
