@@ -1006,3 +1006,26 @@ def test_cli_until_rest_writes_the_layout(tmp_path):
     with xr.open_dataset(out / "result.nc") as ds:
         assert ds.attrs["stopped"] == "at rest"
         assert float(ds.time[-1]) == pytest.approx(summary["events"][-1]["time_s"], abs=1e-12)
+
+
+COARSE_PROTOTYPE = ["mesh.segment_length_m=0.5", "mesh.bar_grading_levels=1",
+                    "sections.wire_rope.segment_length_m=0.5", "numerics.t_end_s=0.12"]
+
+
+@pytest.mark.parametrize(
+    ("wind", "same_as"),
+    [(["environment.wind_speed_mps=3.0", "environment.wind_direction_deg=180.0"], -3.0),
+     (["environment.wind_speed_mps=1.0", "environment.wind_gust_mps=2.0"], 3.0),
+     (["environment.wind_speed_mps=4.0", "environment.wind_direction_deg=60.0"], 2.0)],
+)
+def test_wind_direction_and_gust_give_the_launch_plane_wind(wind, same_as):
+    """The 2-D model flies in (mean + gust)·cos(direction): a headwind is a negative wind, a gust adds to the
+    mean, a wind 60° off the launch plane pushes half as hard."""
+    def flown(overrides):
+        return rtns.simulate(rtns.load_config(preset="prototype", overrides=COARSE_PROTOTYPE + overrides)).summary()
+
+    scattered, plain = flown(wind), flown([f"environment.wind_speed_mps={same_as!r}"])
+    for key in ("apex_m", "max_speed_mps", "max_wire_rope_tension_N", "statics_residual_N"):
+        assert scattered[key] == pytest.approx(plain[key], rel=1e-9, abs=1e-12), key
+    still = flown([])
+    assert scattered["max_speed_mps"] != pytest.approx(still["max_speed_mps"], rel=1e-6)  # the wind is felt

@@ -55,22 +55,44 @@ def test_interpolation_is_linear_and_zero_outside_the_table():
     assert thrust_at(1.7999, t, f) == 1176.0 and thrust_at(1.8001, t, f) == 0.0
 
 
-def test_a_table_motor_gives_the_momentum_of_its_impulse():
-    """No gravity, no line: a rocket on a table motor gains exactly the motor's impulse in momentum (the
-    thrust acts along an axis that does not turn)."""
+def _momentum_after_burn(thrust: dict, t_end: float) -> tuple[float, float]:
+    """No gravity, no line: a rocket gains exactly the motor's impulse in momentum (the thrust acts along an
+    axis that does not turn). Returns the momentum at t_end and the burnout time."""
     config = rtns.load_config({
         "model": "paper",
         "rocket": {"mass_kg": 2.0, "moment_of_inertia_kg_m2": 0.05, "centroid_to_tail_m": 0.2,
                    "launch_angle_deg": 0.0, "centroid_x_m": 0.0, "centroid_y_m": 1.0},
-        "thrust": {"kind": "table", "file": str(DATA / "small_motor.eng"), "scale": 0.5},
+        "thrust": thrust,
         "environment": {"gravity_mps2": 0.0},
         "chain": {"attach_to_rocket": True,
                   "nodes": [{"mass_kg": 0.01, "x_m": -0.2, "y_m": 1.0}, {"mass_kg": 0.01, "x_m": -0.5, "y_m": 1.0}],
                   "segments": [{"ea_N": 1e4, "rest_length_m": 0.5}]},
-        "numerics": {"t_end_s": 0.25, "dt_s": 1e-5},
+        "numerics": {"t_end_s": t_end, "dt_s": 1e-5},
     })
     result = rtns.simulate(config)
     ds = result.dataset
     momentum = 2.0 * ds.rocket_vx.values[-1] + float((ds.node_mass * ds.node_vx.isel(time=-1)).sum())
+    return momentum, result.summary()["burnout_s"]
+
+
+def test_a_table_motor_gives_the_momentum_of_its_impulse():
+    momentum, burnout = _momentum_after_burn({"kind": "table", "file": str(DATA / "small_motor.eng"), "scale": 0.5},
+                                             0.25)
     assert momentum == pytest.approx(0.5 * 180.0, rel=1e-6)
-    assert result.summary()["burnout_s"] == pytest.approx(0.20)
+    assert burnout == pytest.approx(0.20)
+
+
+@pytest.mark.parametrize(
+    ("thrust", "impulse", "burnout"),
+    [({"kind": "constant", "thrust_N": 100.0, "burn_time_s": 0.1, "scale": 1.1, "burn_time_scale": 0.9},
+      100.0 * 1.1 * 0.1 * 0.9, 0.09),
+     ({"kind": "table", "file": str(DATA / "small_motor.eng"), "scale": 0.8, "burn_time_scale": 1.2},
+      180.0 * 0.8 * 1.2, 0.24)],
+)
+def test_thrust_and_burn_time_scales_multiply_the_impulse(thrust, impulse, burnout):
+    """The scatter sources of a motor: the impulse is scaled by both factors, the burn by its own."""
+    momentum, measured_burnout = _momentum_after_burn(thrust, 0.3)
+    # the constant motor's cut-off falls on a step: RK4 weighs its last stage by 1/6 (measured 1.8e-4 N·s),
+    # within one step's impulse, 110 N × 1e-5 s
+    assert momentum == pytest.approx(impulse, abs=1.1e-3)
+    assert measured_burnout == pytest.approx(burnout)

@@ -84,7 +84,7 @@ def make_model(config: SystemConfig, system: System) -> Model:
         drag_tangential_width=system.drag_tangential_width,
         gravity=float(system.gravity),
         air_density=float(env.air_density_kg_m3),
-        wind=(float(env.wind_speed_mps), float(env.wind_reference_height_m), float(env.wind_profile_exponent)),
+        wind=(float(env.launch_plane_wind_mps), float(env.wind_reference_height_m), float(env.wind_profile_exponent)),
         has_rocket=r is not None,
         rocket_mass=r.mass if r else 1.0,
         rocket_inertia=r.inertia if r else 1.0,

@@ -15,6 +15,7 @@ Two ways to describe the towed line:
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -115,7 +116,16 @@ class NoThrust(Strict):
     kind: Literal["none"] = "none"
 
 
-class ConstantThrust(Strict):
+class ScaledThrust(Strict):
+    """Motor-to-motor scatter of a thrust curve: its thrust and its time axis scaled (rtns.system.assembly)."""
+
+    scale: Positive = Field(1.0, description="multiplies every thrust value")
+    burn_time_scale: Positive = Field(
+        1.0, description="multiplies every time of the curve: stretches the burn, the thrust values kept"
+    )
+
+
+class ConstantThrust(ScaledThrust):
     """Constant thrust F along the rocket axis for burn_time_s (Table 1: 1176 N for 1.8 s), eq. (36)."""
 
     kind: Literal["constant"] = "constant"
@@ -123,13 +133,12 @@ class ConstantThrust(Strict):
     burn_time_s: Positive
 
 
-class TableThrust(Strict):
+class TableThrust(ScaledThrust):
     """Thrust-time table: a CSV file (time_s, thrust_N) or a RASP ``.eng`` motor file. Relative paths are taken
     from the configuration file's folder; thrust is linear between points and zero outside them."""
 
     kind: Literal["table"] = "table"
     file: str = Field(min_length=1)
-    scale: Positive = Field(1.0, description="multiplies every thrust value (motor-to-motor dispersion)")
 
 
 Thrust = Annotated[Union[NoThrust, ConstantThrust, TableThrust], Field(discriminator="kind")]
@@ -228,8 +237,23 @@ class Environment(Strict):
     gravity_mps2: NonNegative = 9.80665
     air_density_kg_m3: NonNegative = Field(0.0, description="0: no aerodynamics (the paper)")
     wind_speed_mps: float = Field(0.0, description="horizontal, + along the launch direction")
+    wind_direction_deg: float = Field(
+        0.0, ge=-180, le=180,
+        description="where the wind blows to, from the launch direction (0: tailwind, 180: headwind); the 2-D "
+        "model feels its component in the launch plane, cos(direction) of it",
+    )
+    wind_gust_mps: float = Field(
+        0.0, description="a gust's excess over wind_speed_mps, held through the flight: a flight (1.5-3 s) is "
+        "shorter than a gust (the 3 s gust of wind codes), so it flies in one quasi-steady wind",
+    )
     wind_reference_height_m: Positive = 10.0
     wind_profile_exponent: NonNegative = Field(0.0, description="u = u_ref (y/y_ref)^α; 0: constant")
+
+
+    @property
+    def launch_plane_wind_mps(self) -> float:
+        """The wind the 2-D model flies in at the reference height: mean and gust, along the launch plane."""
+        return (self.wind_speed_mps + self.wind_gust_mps) * math.cos(math.radians(self.wind_direction_deg))
 
 
 class Ground(Strict):

@@ -151,8 +151,8 @@ def _statics_problem(config: SystemConfig, kind, law_id, law_params, rocket: Roc
     if rocket is not None and tow is not None and tow.kind == "bridle" and kind[0] == kinds.FREE:
         strap = (rocket.tail(), tow.length_m, tow.stiffness_N_per_m)
     env = config.environment
-    wind = (0.5 * env.air_density_kg_m3, env.wind_speed_mps, env.wind_reference_height_m, env.wind_profile_exponent,
-            *drag)
+    wind = (0.5 * env.air_density_kg_m3, env.launch_plane_wind_mps, env.wind_reference_height_m,
+            env.wind_profile_exponent, *drag)
     return dict(anchored=kind != kinds.FREE, law_id=law_id, law_params=law_params, strap=strap, wind=wind)
 
 
@@ -230,15 +230,16 @@ def ground_stiffness_per_mass(config: SystemConfig) -> float:
 
 def _thrust_table(config: SystemConfig) -> tuple[np.ndarray, np.ndarray]:
     spec = config.thrust
+    if spec.kind == "none":
+        return thrust.no_thrust_table()
     if spec.kind == "constant":
-        return thrust.constant_table(spec.thrust_N, spec.burn_time_s)
-    if spec.kind == "table":
+        times, forces = thrust.constant_table(spec.thrust_N, spec.burn_time_s)
+    else:
         try:
             times, forces = thrust.read_thrust_file(spec.file)
         except thrust.ThrustFileError as err:
             raise ConfigError(f"thrust.file: {err}") from None
-        return times, forces * spec.scale
-    return thrust.no_thrust_table()
+    return times * spec.burn_time_scale, forces * spec.scale
 
 
 def _rocket_body(config: SystemConfig) -> RocketBody | None:
