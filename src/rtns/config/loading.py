@@ -63,21 +63,46 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str,
         if "=" not in item:
             raise ConfigError(f"--set {item!r}: expected path.to.field=value")
         path, text = item.split("=", 1)
-        keys = path.strip().split(".")
-        if not all(keys):
-            raise ConfigError(f"--set {item!r}: empty name in the dotted path")
-        node: Any = data
-        for depth, key in enumerate(keys[:-1]):
-            node = _descend(node, key, ".".join(keys[: depth + 1]))
-        last = keys[-1]
-        if isinstance(node, list):
-            index = _list_index(node, last, path)
-            node[index] = _parse_value(text.strip())
-        elif isinstance(node, dict):
-            node[last] = _parse_value(text.strip())
-        else:
-            raise ConfigError(f"--set {item!r}: {'.'.join(keys[:-1])} is a value, not a table")
+        try:
+            _set_field(data, path.strip(), _parse_value(text.strip()))
+        except ConfigError as err:
+            raise ConfigError(f"--set {item!r}: {err}") from None
     return data
+
+
+def _set_field(data: dict[str, Any], path: str, value: Any) -> None:
+    keys = path.split(".")
+    if not all(keys):
+        raise ConfigError("empty name in the dotted path")
+    node: Any = data
+    for depth, key in enumerate(keys[:-1]):
+        node = _descend(node, key, ".".join(keys[: depth + 1]))
+    last = keys[-1]
+    if isinstance(node, list):
+        node[_list_index(node, last, path)] = value
+    elif isinstance(node, dict):
+        node[last] = value
+    else:
+        raise ConfigError(f"{'.'.join(keys[:-1])} is a value, not a table")
+
+
+def field_value(data: dict[str, Any], path: str) -> Any:
+    """Read the field at a dotted path, named as :func:`apply_overrides` names it; a path that leads nowhere
+    is an error naming the fields that are there."""
+    node: Any = data
+    keys = path.split(".")
+    for depth, key in enumerate(keys):
+        where = ".".join(keys[: depth + 1])
+        if isinstance(node, list):
+            node = node[_list_index(node, key, where)]
+        elif isinstance(node, dict):
+            if key not in node:
+                inside = ".".join(keys[:depth]) or "the configuration"
+                raise ConfigError(f"{where}: no such field ({inside} has: {', '.join(map(str, node))})")
+            node = node[key]
+        else:
+            raise ConfigError(f"{'.'.join(keys[:depth])} is a value, not a table")
+    return node
 
 
 def _descend(node: Any, key: str, where: str) -> Any:
@@ -85,20 +110,20 @@ def _descend(node: Any, key: str, where: str) -> Any:
         return node.setdefault(key, {})
     if isinstance(node, list):
         return node[_list_index(node, key, where)]
-    raise ConfigError(f"--set: {where} is a value, not a table")
+    raise ConfigError(f"{where} is a value, not a table")
 
 
 def _list_index(items: list, key: str, where: str) -> int:
     if key.lstrip("-").isdigit():
         index = int(key)
         if not -len(items) <= index < len(items):
-            raise ConfigError(f"--set: {where}: index {index} out of range (list of {len(items)})")
+            raise ConfigError(f"{where}: index {index} out of range (list of {len(items)})")
         return index
     for i, item in enumerate(items):
         if isinstance(item, dict) and item.get("name") == key:
             return i
     names = [item.get("name") for item in items if isinstance(item, dict)]
-    raise ConfigError(f"--set: {where}: no entry named {key!r} (have {names})")
+    raise ConfigError(f"{where}: no entry named {key!r} (have {names})")
 
 
 def format_validation_error(err: ValidationError) -> str:
