@@ -63,7 +63,90 @@ def _parser() -> argparse.ArgumentParser:
                       help="halvings of the segment length, each compared with the mesh before (default 2)")
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
     sub.add_parser("presets", help="list the shipped presets")
+    _study_parsers(sub)
     return parser
+
+
+# --- studies (rtns.studies): dispersion and sweep ----------------------------------------------------------
+
+EXIT_INTERRUPTED = 130
+
+
+def _study_parsers(sub) -> None:
+    disp = sub.add_parser("dispersion", help="fly N cases with fields drawn from distributions (case 0 nominal); "
+                          "write cases.nc, statistics.json and plots")
+    sweep = sub.add_parser("sweep", help="fly a full-factorial or Latin-hypercube design over fields; write "
+                           "cases.nc, statistics.json and outputs against each parameter")
+    for study in (disp, sweep):
+        study.add_argument("config", nargs="?", help="TOML system description")
+        study.add_argument("--preset", help="a shipped preset instead of a file")
+        study.add_argument("--out", required=True, type=Path, help="output folder (rerun to resume)")
+        study.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="override a field")
+        study.add_argument("--t-end", type=float, help="end time of every case in s")
+        study.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+        study.add_argument("--workers", type=int, help="worker processes on this machine (default: one per core)")
+        study.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask cluster, e.g. tcp://host:8786")
+        study.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+        study.add_argument("--quiet", action="store_true", help="no progress bar")
+    disp.add_argument("--n", type=int, required=True, help="number of cases, the nominal one included")
+    disp.add_argument("--dist", action="append", default=[], metavar="PATH=KIND:ARGS",
+                      help="normal:mean:std, uniform:lo:hi or truncnormal:mean:std:lo:hi (repeatable)")
+    disp.add_argument("--dists", action="append", default=[], type=Path, metavar="FILE",
+                      help="TOML file with a [distributions] table (repeatable)")
+    disp.add_argument("--tests", type=Path, metavar="FILE", help="flight tests (flight_tests.json's shape)")
+    sweep.add_argument("--vary", action="append", default=[], required=True, metavar="PATH=VALUES",
+                       help="V1,V2,... or LO:HI:COUNT (factorial), LO:HI (lhs) (repeatable)")
+    sweep.add_argument("--design", choices=["factorial", "lhs"], default="factorial")
+    sweep.add_argument("--n", type=int, help="number of cases of a Latin hypercube")
+    sweep.add_argument("--plot", action="append", metavar="OUTPUT",
+                       help="summary factor to plot against each parameter (repeatable; default: flight time, "
+                       "range, apex, peak wire-rope tension and its time)")
+
+
+def _study(args) -> int:
+    from rtns.plots.studies import KEY_FACTORS, LABELS
+    from rtns.studies import dispersion, sweep
+    from rtns.studies.distributions import parse, read
+    from rtns.studies.sweep import DEFAULT_OUTPUTS
+
+    if (args.config is None) == (args.preset is None):
+        raise ConfigError("give a configuration file or --preset NAME (not both)")
+    t_end = [] if args.t_end is None else [f"numerics.t_end_s={args.t_end!r}"]
+    config = load_config(args.config, preset=args.preset, overrides=args.set + t_end)
+    common = dict(workers=args.workers, scheduler=args.scheduler, plots=not args.no_plots, progress=not args.quiet)
+    try:
+        if args.command == "dispersion":
+            found = [d for path in args.dists for d in read(path)] + [parse(text) for text in args.dist]
+            study = dispersion(config, found, args.n, args.seed, args.out, tests=args.tests, **common)
+            shown = KEY_FACTORS
+        else:
+            shown = args.plot or DEFAULT_OUTPUTS
+            study = sweep(config, args.vary, args.out, design=args.design, n=args.n, seed=args.seed,
+                          outputs=shown, **common)
+    except KeyboardInterrupt:
+        print(f"rtns: interrupted; the finished cases are kept in {args.out / 'cases'}: rerun the same command "
+              "to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    stats = study.statistics
+    tests = stats.get("flight_tests", {}).get("outputs", {})
+    print(f"{config.name}: {args.command} of {stats['cases']} cases, statistics over {stats['cases_in_statistics']}"
+          f", {len(study.failed)} failed")
+    print(f"  {'':<40} {'mean':>11} {'std':>10} {'min':>11} {'max':>11} {'span':>10}" + ("   | flight tests: "
+          f"{'mean':>9} {'std':>9} {'span':>9}" if tests else ""))
+    for name in shown:
+        row = stats["outputs"].get(name, {"count": 0})
+        if row["count"]:
+            line = f"  {LABELS.get(name, name):<40} " + " ".join(
+                f"{row[key]:>{width}.5g}" if row[key] is not None else f"{'-':>{width}}"
+                for key, width in (("mean", 11), ("std", 10), ("min", 11), ("max", 11), ("span", 10)))
+            if name in tests:
+                line += "   | " + " " * 15 + " ".join(f"{tests[name][key]:>9.4g}" for key in ("mean", "std", "span"))
+            print(line)
+    for case in study.failed[:5]:
+        print(f"  case {case} failed: {study.dataset.message.sel(case=case).item()}")
+    for path in study.written:
+        print(f"  wrote {path}")
+    return EXIT_BLOW_UP if study.failed and len(study.failed) == stats["cases"] else 0
 
 
 def _overrides(args) -> list[str]:
@@ -146,6 +229,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "convergence":
             return _convergence(args)
+        if args.command in ("dispersion", "sweep"):
+            return _study(args)
         return _simulate(args)
     except ConfigError as err:
         print(f"rtns: {err}", file=sys.stderr)

@@ -139,7 +139,8 @@ def spread_against_tests(ds: xr.Dataset, measured: Mapping[str, Sequence[float]]
             patch.set_facecolor(colour)
             patch.set_alpha(0.6)
         ax.set_xticks([1, 2], [f"cases\n{cases.mean():.4g}", f"tests\n{tests.mean():.4g}"])
-        ax.set(ylabel=f"{_label(name)}: from the mean", title=f"span: cases {np.ptp(cases):.3g}, tests {np.ptp(tests):.3g}")
+        ax.set(ylabel=f"{_label(name)}: from the mean",
+               title=f"span: cases {np.ptp(cases):.3g}, tests {np.ptp(tests):.3g}")
         ax.grid(True, axis="y", alpha=0.4)
     fig.suptitle("Predicted and measured spread (whiskers: min to max; below each box: its mean)")
     return fig
@@ -212,7 +213,7 @@ def outputs_against_parameters(ds: xr.Dataset, parameters: Sequence[str], output
             ax.plot(x[flown], y[flown], "o", color=CASE_COLOUR, markersize=4)
         ax.set(xlabel=f"{path} ({ds[path].attrs.get('units', '1')})", ylabel=_label(output))
         ax.grid(True, alpha=0.4)
-    fig.suptitle(f"{_label(output)} against {', '.join(parameters)} — {int(flown.sum())} cases")
+    fig.suptitle(f"{_label(output)} — {int(flown.sum())} cases")
     return fig
 
 
