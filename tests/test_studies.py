@@ -25,7 +25,7 @@ from rtns.studies import dispersion, sweep
 from rtns.studies import distributions as dists
 from rtns.studies.dataset import cases_dataset, statistics
 from rtns.studies.dispersion import dispersion_cases
-from rtns.studies.engine import Case, CaseStore
+from rtns.studies.engine import Case, CaseStore, local_cluster
 from rtns.studies.fields import nominal_data
 from rtns.studies.sweep import design_cases, parse_parameter
 
@@ -217,11 +217,10 @@ def test_the_nominal_case_is_a_bare_simulate_of_the_configuration(reference):
 
 @pytest.mark.slow
 def test_a_worker_killed_mid_run_has_its_cases_retried(reference, tmp_path):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     out, _ = reference
-    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with local_cluster(2) as cluster, Client(cluster) as client:
         pids = client.run(os.getpid)
         run = threading.Thread(target=dispersion, args=(_config(), SCATTER, N_CASES, SEED, tmp_path),
                                kwargs=dict(scheduler=cluster.scheduler_address, plots=False))

@@ -161,7 +161,7 @@ def run_cases(nominal: Mapping[str, Any], cases: list[Case], out: Path, *, worke
         from tqdm import tqdm
 
         with _client(workers, scheduler) as client:
-            _warm_up_workers(client, nominal)
+            warm_up_workers(client, nominal)
             futures = {client.submit(fly, nominal, case, curve_interval_s, pure=False): case for case in todo}
             with tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case", desc=label,
                       disable=not progress) as bar:
@@ -186,7 +186,7 @@ def default_workers() -> int:
 
 @contextlib.contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -198,12 +198,20 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         return
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers: at least 1, got {workers}")
-    with LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with local_cluster(workers or default_workers()) as cluster, Client(cluster) as client:
         yield client
 
 
-def _warm_up_workers(client, nominal: Mapping[str, Any]) -> None:
+def local_cluster(workers: int):
+    """Worker processes on this machine, one thread each, quiet, no dashboard; the scheduler's HTTP
+    endpoint on a free port (another study may hold 8787)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                        scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+
+
+def warm_up_workers(client, nominal: Mapping[str, Any]) -> None:
     """Load the kernels on every worker, compiling them once (see the module's note)."""
     loaded = client.run(kernels_loaded)
     cold = [address for address, ready in loaded.items() if not ready]
