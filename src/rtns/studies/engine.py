@@ -93,11 +93,11 @@ def fly(nominal: Mapping[str, Any], case: Case, curve_interval_s: float) -> dict
 
 def warm_up(nominal: Mapping[str, Any]) -> str:
     """Compile (or load from numba's cache) the kernels in this process: a few steps of the nominal
-    configuration. Returns where rtns was imported from, to show the workers run this rtns."""
+    configuration. Returns the version of rtns this process runs."""
     with contextlib.suppress(ConfigError, SimulationError):  # the kernels are loaded before a run can fail
         config = with_values(nominal, {})
         simulate(with_values(nominal, {"numerics.t_end_s": config.numerics.output_interval_s}))
-    return rtns.__file__
+    return rtns.__version__
 
 
 def kernels_loaded() -> bool:
@@ -188,6 +188,8 @@ def default_workers() -> int:
 def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     from distributed import Client
 
+    if scheduler is not None and workers is not None:
+        raise ConfigError("--workers starts a cluster on this machine, --scheduler uses another: give one")
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
@@ -215,10 +217,15 @@ def warm_up_workers(client, nominal: Mapping[str, Any]) -> None:
     """Load the kernels on every worker, compiling them once (see the module's note)."""
     loaded = client.run(kernels_loaded)
     cold = [address for address, ready in loaded.items() if not ready]
+    if not cold:
+        return
     try:
-        if cold:
-            client.submit(warm_up, nominal, workers=cold[:1], allow_other_workers=False, pure=False).result()
-            client.gather([client.submit(warm_up, nominal, workers=[address], allow_other_workers=False, pure=False)
-                           for address in cold[1:]])
+        versions = [client.submit(warm_up, nominal, workers=cold[:1], allow_other_workers=False,
+                                  pure=False).result()]
+        versions += client.gather([client.submit(warm_up, nominal, workers=[address], allow_other_workers=False,
+                                                 pure=False) for address in cold[1:]])
     except ImportError as err:
         raise ConfigError(f"the workers cannot run rtns: {err}") from None
+    if set(versions) != {rtns.__version__}:
+        raise ConfigError(f"the workers run rtns {', '.join(sorted(set(versions)))}, this client "
+                          f"{rtns.__version__}: install the same version on both")
