@@ -145,7 +145,7 @@ def test_a_case_folder_of_another_study_is_refused(tmp_path):
      (["--dist", "rocket.tow=normal:1:1"], "not a number"),
      (["--dist", "rocket.mass_kg=uniform:-1:5"], "-1 is not a valid rocket.mass_kg"),
      (["--dist", "rocket.launch_angle_deg=truncnormal:15:1:10:95"], "95 is not a valid rocket.launch_angle_deg"),
-     (["--dist", "thrust.scale=normal:1:0.1", "--dist", "thrust.scale=uniform:0.9:1.1"], "has a distribution"),
+     (["--dist", "thrust.scale=normal:1:0.1", "--dist", "thrust.scale=uniform:0.9:1.1"], "is varied twice"),
      ([], "at least one distribution"),
      (["--dist", "thrust.scale=normal:1:0.1", "--tests", "missing.json"], "file not found"),
      (["--dist", "thrust.scale=normal:1:0.1", "--workers", "0"], "--workers: at least 1")],

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.stats import truncnorm
 
 from rtns.config.loading import ConfigError, read_toml
-from rtns.studies.fields import check_value, number_at
+from rtns.studies.fields import check_varied
 
 PARAMETERS = {"normal": ("mean", "std"), "uniform": ("lo", "hi"), "truncnormal": ("mean", "std", "lo", "hi")}
 
@@ -138,20 +138,12 @@ def _entry(where: str, path: str, value: Any) -> Distribution:
 def checked(distributions: Iterable[Distribution], nominal: Mapping[str, Any]) -> list[Distribution]:
     """Refuse what cannot be a dispersion: a path twice, a path that is not a number field of the
     configuration, a bound (or a normal's mean) the field refuses."""
-    found: list[Distribution] = []
-    for dist in distributions:
-        where = f"--dist {dist.path}={dist.spec}"
-        if any(other.path == dist.path for other in found):
-            raise ConfigError(f"{where}: {dist.path} has a distribution already")
-        try:
-            number_at(nominal, dist.path)
-        except ConfigError as err:
-            raise ConfigError(f"{where}: {err}") from None
+    found, varied = list(distributions), set()
+    for dist in found:
         bounds = dist.bounds
-        for label, value in ((("lower bound", bounds[0]), ("upper bound", bounds[1])) if bounds
-                             else (("mean", dist.named["mean"]),)):
-            check_value(nominal, dist.path, value, f"{where} ({label})")
-        found.append(dist)
+        values = ((" (lower bound)", bounds[0]), (" (upper bound)", bounds[1])) if bounds else \
+            ((" (mean)", dist.named["mean"]),)
+        check_varied(nominal, dist.path, values, f"--dist {dist.path}={dist.spec}", varied)
     if not found:
         raise ConfigError("a dispersion needs at least one distribution (--dist PATH=KIND:ARGS or --dists FILE)")
     return found

@@ -8,7 +8,7 @@ again: a value the schema refuses fails that case with the schema's message.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 from rtns.config.loading import ConfigError, apply_overrides, field_value, validate
 from rtns.config.schema import SystemConfig
@@ -57,3 +57,18 @@ def check_value(data: Mapping[str, Any], path: str, value: float, what: str) -> 
     except ConfigError as err:
         reason = str(err).removeprefix("invalid configuration:\n  ").replace("\n  ", "; ")
         raise ConfigError(f"{what}: {value:g} is not a valid {path}: {reason}") from None
+
+
+def check_varied(data: Mapping[str, Any], path: str, values: Iterable[tuple[str, float]], where: str,
+                 varied: set[str]) -> None:
+    """A field a study varies: named once (``varied`` collects the paths seen), a number field of the
+    configuration, and every (label, value) given for it (bounds, a mean, grid values) valid alone."""
+    if path in varied:
+        raise ConfigError(f"{where}: {path} is varied twice")
+    try:
+        number_at(data, path)
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from None
+    for label, value in values:
+        check_value(data, path, value, f"{where}{label}")
+    varied.add(path)

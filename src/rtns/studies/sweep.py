@@ -27,7 +27,7 @@ from rtns.config.loading import ConfigError
 from rtns.config.schema import SystemConfig
 from rtns.plots.studies import save_sweep_figures, sweep_files
 from rtns.studies.engine import Case
-from rtns.studies.fields import check_value, nominal_data, number_at
+from rtns.studies.fields import check_varied, nominal_data
 from rtns.studies.study import StudyResult, run_study
 
 DESIGNS = ("factorial", "lhs")
@@ -88,23 +88,15 @@ def design_cases(parameters: Sequence[Parameter], design: str, n: int | None, se
 def _checked(parameters: Iterable[Parameter], nominal: dict, design: str, n: int | None) -> list[Parameter]:
     if design not in DESIGNS:
         raise ConfigError(f"--design: one of {', '.join(DESIGNS)}, got {design!r}")
-    found: list[Parameter] = []
-    for p in parameters:
+    found, varied = list(parameters), set()
+    for p in found:
         where = f"--vary {p.path}={p.spec}"
-        if any(other.path == p.path for other in found):
-            raise ConfigError(f"{where}: {p.path} is varied already")
-        try:
-            number_at(nominal, p.path)
-        except ConfigError as err:
-            raise ConfigError(f"{where}: {err}") from None
         if design == "factorial" and p.values is None:
             raise ConfigError(f"{where}: a full-factorial design takes values (V1,V2,... or LO:HI:COUNT); "
                               "bounds LO:HI are for --design lhs")
         if design == "lhs" and p.bounds is None:
             raise ConfigError(f"{where}: a Latin hypercube takes bounds LO:HI")
-        for value in p.values or p.bounds:
-            check_value(nominal, p.path, value, where)
-        found.append(p)
+        check_varied(nominal, p.path, (("", value) for value in p.values or p.bounds), where, varied)
     if not found:
         raise ConfigError("a sweep needs at least one --vary PATH=VALUES")
     if design == "lhs" and (not isinstance(n, int) or n < 2):
