@@ -140,7 +140,7 @@ def spread_against_tests(ds: xr.Dataset, measured: Mapping[str, Sequence[float]]
             patch.set_alpha(0.6)
         ax.set_xticks([1, 2], [f"cases\n{cases.mean():.4g}", f"tests\n{tests.mean():.4g}"])
         ax.set(ylabel=f"{_label(name)}: from the mean",
-               title=f"span: cases {np.ptp(cases):.3g}, tests {np.ptp(tests):.3g}")
+               title=f"span: cases {np.ptp(cases):.3g}\ntests {np.ptp(tests):.3g}")
         ax.grid(True, axis="y", alpha=0.4)
     fig.suptitle("Predicted and measured spread (whiskers: min to max; below each box: its mean)")
     return fig
