@@ -11,7 +11,9 @@ the machine's load hits all three alike:
     counted, the cluster's start and the first compilation are not.
 Figures: the median over the rounds of each way's wall time; flights per minute; the 2-worker speed-up over
 1 worker (aim ≥ 1.8); the overhead of 1 worker over the bare loop (aim < 10 %). The load average (`uptime`)
-is printed before and after: on a shared machine other work takes cores from the workers.
+is printed before, after and with every round: on a shared machine other work takes cores from the workers.
+So each way's CPU time is printed too (this process's, which holds the scheduler, plus every worker
+process's): the overhead in CPU seconds does not depend on what else the machine runs.
 
 Usage: python benchmarks/dispersion_throughput.py [--preset prototype] [--n 8] [--rounds 2] [--set PATH=VALUE]
 """
@@ -63,27 +65,37 @@ def main() -> None:
         for workers, client in clients.items():
             warm_up_workers(client, nominal)
         times: dict[str, list[float]] = {"bare loop": [], "1 worker": [], "2 workers": []}
+        cpu: dict[str, list[float]] = {way: [] for way in times}
         for round_ in range(args.rounds):
-            started = time.perf_counter()
+            started, cpu_started = time.perf_counter(), time.process_time()
             for case in cases:
                 rtns.simulate(with_values(nominal, case.inputs))
             times["bare loop"].append(time.perf_counter() - started)
+            cpu["bare loop"].append(time.process_time() - cpu_started)
             for workers, cluster in clusters.items():
+                way = f"{workers} worker{'s' if workers > 1 else ''}"
                 with tempfile.TemporaryDirectory() as out:
-                    started = time.perf_counter()
+                    workers_cpu = sum(clients[workers].run(time.process_time).values())
+                    started, cpu_started = time.perf_counter(), time.process_time()
                     dispersion(config, SCATTER, args.n, SEED, out, scheduler=cluster.scheduler_address, plots=False)
-                    times[f"{workers} worker{'s' if workers > 1 else ''}"].append(time.perf_counter() - started)
-            print(f"round {round_ + 1}: " + ", ".join(f"{way} {values[-1]:.1f} s" for way, values in times.items()))
+                    times[way].append(time.perf_counter() - started)
+                    cpu[way].append(time.process_time() - cpu_started
+                                    + sum(clients[workers].run(time.process_time).values()) - workers_cpu)
+            print(f"round {round_ + 1}: " + ", ".join(f"{way} {values[-1]:.1f} s (CPU {cpu[way][-1]:.1f} s)"
+                                                        for way, values in times.items()) + f"; {load()}")
     finally:
         for workers in clusters:
             clients[workers].close()
             clusters[workers].close()
     median = {way: statistics.median(values) for way, values in times.items()}
+    median_cpu = {way: statistics.median(values) for way, values in cpu.items()}
     for way, wall in median.items():
-        print(f"{way:<10} {wall:7.2f} s  {60 * args.n / wall:6.1f} flights/min")
+        print(f"{way:<10} {wall:7.2f} s  {60 * args.n / wall:6.1f} flights/min  CPU {median_cpu[way]:6.2f} s")
     print(f"2 workers / 1 worker speed-up: {median['1 worker'] / median['2 workers']:.2f} (aim >= 1.8)")
     print(f"overhead of 1 worker against the bare loop: "
-          f"{100 * (median['1 worker'] / median['bare loop'] - 1):+.1f} % (aim < 10 %)")
+          f"{100 * (median['1 worker'] / median['bare loop'] - 1):+.1f} % wall (aim < 10 %), "
+          f"{100 * (median_cpu['1 worker'] / median_cpu['bare loop'] - 1):+.1f} % CPU; 2 workers "
+          f"{100 * (median_cpu['2 workers'] / median_cpu['bare loop'] - 1):+.1f} % CPU")
     print(f"{load()} after")
 
 
