@@ -27,6 +27,7 @@ from rtns.studies.dataset import cases_dataset, statistics
 from rtns.studies.dispersion import dispersion_cases
 from rtns.studies.engine import Case, CaseStore, local_cluster
 from rtns.studies.fields import nominal_data
+from rtns.studies.flight_tests import read_flight_tests
 from rtns.studies.sweep import design_cases, parse_parameter
 
 REPO = Path(__file__).resolve().parents[1]
@@ -128,6 +129,18 @@ def test_a_case_folder_of_another_study_is_refused(tmp_path):
         store.finished([Case(0, {"x": 2.0})])
     with pytest.raises(rtns.ConfigError, match="another study"):
         CaseStore(tmp_path, {"configuration": {"a": 2}})
+
+
+def test_flight_tests_are_read_as_the_factors_they_measure(tmp_path):
+    measured = read_flight_tests(FLIGHT_TESTS)
+    assert set(measured) == {"flight_time_s", "apex_m", "range_m", "first_bar_release_s"}  # run labels skipped
+    assert measured["range_m"] == json.loads(FLIGHT_TESTS.read_text())["flight_tests"]["range_Xmax_m"]
+    bad = tmp_path / "bad.json"
+    for text, reason in (('{"runs": [1]}', "flight_tests"), ('{"flight_tests": {"runs": ["#1"]}}', "no list"),
+                         ("{", "not readable JSON")):
+        bad.write_text(text)
+        with pytest.raises(rtns.ConfigError, match=reason):
+            read_flight_tests(bad)
 
 
 # --- refused input -------------------------------------------------------------------------------------------

@@ -40,8 +40,8 @@ class Distribution:
 
     @property
     def spec(self) -> str:
-        """The ``KIND:ARGS`` form, as it is written on the command line."""
-        return ":".join([self.kind, *(f"{value:g}" for value in self.parameters)])
+        """The ``KIND:ARGS`` form, as it is written on the command line (every digit kept)."""
+        return ":".join([self.kind, *(repr(value) for value in self.parameters)])
 
     @property
     def named(self) -> dict[str, float]:
