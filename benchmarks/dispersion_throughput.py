@@ -4,7 +4,7 @@ overhead against a bare loop of `rtns.simulate` over the same cases.
 Prints measured figures (not a test). Each round flies the same --n cases (case 0 nominal, the others with
 thrust.scale ~ N(1, 0.01) and the launch angle ~ N(15°, 0.2°)) three ways, interleaved so that a change in
 the machine's load hits all three alike:
-  - bare: `rtns.simulate` on each case's configuration in a loop, in this process;
+  - bare: `rtns.simulate(...).summary()` on each case's configuration in a loop, in this process;
   - 1 worker and 2 workers: `dispersion(..., scheduler=ADDRESS)` on a LocalCluster of that many worker
     processes, started before the rounds and warmed (kernels loaded from numba's cache), into a fresh folder
     each time (no resuming): the client's connection, the per-case records, cases.nc and statistics.json are
@@ -69,7 +69,7 @@ def main() -> None:
         for round_ in range(args.rounds):
             started, cpu_started = time.perf_counter(), time.process_time()
             for case in cases:
-                rtns.simulate(with_values(nominal, case.inputs))
+                rtns.simulate(with_values(nominal, case.inputs)).summary()
             times["bare loop"].append(time.perf_counter() - started)
             cpu["bare loop"].append(time.process_time() - cpu_started)
             for workers, cluster in clusters.items():
