@@ -113,8 +113,9 @@ def test_dataset_marks_failures_and_statistics_skip_them():
     assert ds.message.values[3].startswith("rocket.mass_kg")
     assert np.isnan(ds.range_m.values[3]) and np.all(np.isnan(ds.flight_time_s.values))
     assert np.isnan(ds.bar_release_time_s.values[0, 1]) and ds.bar_release_time_s.values[0, 0] == 0.19
-    stats = statistics(ds, ds.case.values > 0)
+    stats = statistics(ds, ds.case.values > 0, nominal_case=0)
     assert stats["failed_cases"] == [3]
+    assert stats["nominal"] == {"range_m": 10.0, "flight_time_s": None}
     assert stats["outputs"]["range_m"] == pytest.approx(
         {"count": 3, "mean": 2.0, "std": 1.0, "min": 1.0, "max": 3.0, "span": 2.0,
          "p5": 1.1, "p25": 1.5, "p50": 2.0, "p75": 2.5, "p95": 2.9})
@@ -156,6 +157,7 @@ def test_flight_tests_are_read_as_the_factors_they_measure(tmp_path):
      (["--dist", "rocket.mas_kg=normal:4:0.1"], "rocket.mas_kg: no such field"),
      (["--dist", "sections.nett.length_m=normal:1:0.1"], "no entry named 'nett'"),
      (["--dist", "rocket.tow=normal:1:1"], "not a number"),
+     (["--dist", "sections.net.units=normal:6:1"], "whole number, which a distribution cannot draw"),
      (["--dist", "rocket.mass_kg=uniform:-1:5"], "-1 is not a valid rocket.mass_kg"),
      (["--dist", "rocket.launch_angle_deg=truncnormal:15:1:10:95"], "95 is not a valid rocket.launch_angle_deg"),
      (["--dist", "thrust.scale=normal:1:0.1", "--dist", "thrust.scale=uniform:0.9:1.1"], "is varied twice"),

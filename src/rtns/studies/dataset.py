@@ -80,9 +80,10 @@ def describe(values: Sequence[float]) -> dict[str, Any]:
 
 
 def statistics(ds: xr.Dataset, sampled: np.ndarray, measured: Mapping[str, Sequence[float]] | None = None,
-               source: str | None = None) -> dict[str, Any]:
+               source: str | None = None, nominal_case: int | None = None) -> dict[str, Any]:
     """Statistics of every input and output over the ``sampled`` cases that did not fail; with ``measured``
-    (factor name → flight-test values) the tests' own statistics beside them."""
+    (factor name → flight-test values) the tests' own statistics beside them; with ``nominal_case`` that
+    case's outputs (None where it has none)."""
     use = np.asarray(sampled, bool) & (ds.failed.values == 0)
     by_role = {role: [name for name, var in ds.data_vars.items()
                       if var.attrs.get("role") == role and var.dims == ("case",) and var.dtype.kind == "f"]
@@ -94,6 +95,10 @@ def statistics(ds: xr.Dataset, sampled: np.ndarray, measured: Mapping[str, Seque
         "inputs": {name: describe(ds[name].values[use]) for name in by_role["input"]},
         "outputs": {name: describe(ds[name].values[use]) for name in by_role["output"]},
     }
+    if nominal_case is not None:
+        nominal = ds.sel(case=nominal_case)
+        out["nominal"] = {name: (float(nominal[name]) if np.isfinite(nominal[name]) else None)
+                          for name in by_role["output"]}
     if measured is not None:
         out["flight_tests"] = {"file": source, "outputs": {name: describe(v) for name, v in measured.items()}}
     return out

@@ -24,7 +24,7 @@ from rtns.studies.study import StudyResult, run_study
 
 
 def dispersion_cases(nominal: dict, distributions: list[dists.Distribution], n: int, seed: int) -> list[Case]:
-    nominal_inputs = {d.path: number_at(nominal, d.path) for d in distributions}
+    nominal_inputs = {d.path: float(number_at(nominal, d.path)) for d in distributions}
     return [Case(0, nominal_inputs)] + [Case(k, dists.case_values(distributions, seed, k)) for k in range(1, n)]
 
 
@@ -58,7 +58,7 @@ def dispersion(config: SystemConfig, distributions: Iterable[dists.Distribution 
 
     return run_study(
         nominal, dispersion_cases(nominal, checked, n, seed), {d.path: d.spec for d in checked}, attrs, out,
-        sampled=lambda case: case > 0, figures=figures if plots else None, plot_files=(*DISPERSION_FILES, SPREAD_FILE),
-        measured=measured, tests_source=str(tests) if tests is not None else None, workers=workers,
+        sampled=lambda case: case > 0, nominal_case=0, figures=figures if plots else None,
+        plot_files=(*DISPERSION_FILES, SPREAD_FILE), measured=measured, tests_source=str(tests) if tests is not None else None, workers=workers,
         scheduler=scheduler, progress=progress, curve_interval_s=curve_interval_s,
     )

@@ -143,7 +143,7 @@ def checked(distributions: Iterable[Distribution], nominal: Mapping[str, Any]) -
         bounds = dist.bounds
         values = ((" (lower bound)", bounds[0]), (" (upper bound)", bounds[1])) if bounds else \
             ((" (mean)", dist.named["mean"]),)
-        check_varied(nominal, dist.path, values, f"--dist {dist.path}={dist.spec}", varied)
+        check_varied(nominal, dist.path, values, f"--dist {dist.path}={dist.spec}", varied, continuous=True)
     if not found:
         raise ConfigError("a dispersion needs at least one distribution (--dist PATH=KIND:ARGS or --dists FILE)")
     return found

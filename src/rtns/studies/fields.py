@@ -35,13 +35,14 @@ def nominal_data(config: SystemConfig) -> dict[str, Any]:
     return config.model_dump(mode="json")
 
 
-def number_at(data: Mapping[str, Any], path: str) -> float:
-    """The nominal value of a numeric field; a path that is not a number field is an error naming it."""
+def number_at(data: Mapping[str, Any], path: str) -> int | float:
+    """The nominal value of a numeric field (an int for a whole-number field such as ``sections.net.units``);
+    a path that is not a number field is an error naming it."""
     value = field_value(dict(data), path)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         shown = "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else repr(value)
         raise ConfigError(f"{path}: is {shown}, not a number a study can vary")
-    return float(value)
+    return value
 
 
 def with_values(data: Mapping[str, Any], values: Mapping[str, float]) -> SystemConfig:
@@ -60,15 +61,19 @@ def check_value(data: Mapping[str, Any], path: str, value: float, what: str) -> 
 
 
 def check_varied(data: Mapping[str, Any], path: str, values: Iterable[tuple[str, float]], where: str,
-                 varied: set[str]) -> None:
+                 varied: set[str], continuous: bool = False) -> None:
     """A field a study varies: named once (``varied`` collects the paths seen), a number field of the
-    configuration, and every (label, value) given for it (bounds, a mean, grid values) valid alone."""
+    configuration (not a whole-number one when ``continuous``: a distribution would draw fractions), and every
+    (label, value) given for it (bounds, a mean, grid values) valid alone."""
     if path in varied:
         raise ConfigError(f"{where}: {path} is varied twice")
     try:
-        number_at(data, path)
+        nominal = number_at(data, path)
     except ConfigError as err:
         raise ConfigError(f"{where}: {err}") from None
+    if continuous and isinstance(nominal, int):
+        raise ConfigError(f"{where}: {path} is a whole number, which a distribution cannot draw; vary it with "
+                          "rtns sweep --vary PATH=V1,V2,...")
     for label, value in values:
         check_value(data, path, value, f"{where}{label}")
     varied.add(path)

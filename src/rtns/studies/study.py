@@ -30,12 +30,13 @@ class StudyResult:
 
 
 def run_study(nominal: Mapping[str, Any], cases: list[Case], inputs: Mapping[str, str], attrs: Mapping[str, Any],
-              out: str | Path, *, sampled: Callable[[np.ndarray], np.ndarray],
+              out: str | Path, *, sampled: Callable[[np.ndarray], np.ndarray], nominal_case: int | None = None,
               figures: Callable[[xr.Dataset, Path], list[Path]] | None, plot_files: tuple[str, ...],
               measured: Mapping[str, list[float]] | None = None, tests_source: str | None = None,
               workers: int | None = None, scheduler: str | None = None, progress: bool = False,
               curve_interval_s: float = 0.01) -> StudyResult:
-    """``sampled(case numbers)``: the cases the statistics are taken over; ``figures(dataset, out)`` writes
+    """``sampled(case numbers)``: the cases the statistics are taken over, ``nominal_case`` the one whose
+    outputs they list beside them (a dispersion's case 0); ``figures(dataset, out)`` writes
     the figures (None: none); ``plot_files`` are the names it writes, cleared with the other outputs first
     so that an interrupted run leaves no earlier run's files looking like its own."""
     out = Path(out)
@@ -46,7 +47,7 @@ def run_study(nominal: Mapping[str, Any], cases: list[Case], inputs: Mapping[str
     attrs = {**attrs, "rtns_version": rtns.__version__, "curve_interval_s": curve_interval_s,
              "conventions": "SI units; angles in degrees only in *_deg names; inputs named by their dotted path"}
     ds = cases_dataset(records, inputs, attrs)
-    stats = statistics(ds, sampled(ds.case.values), measured, tests_source)
+    stats = statistics(ds, sampled(ds.case.values), measured, tests_source, nominal_case)
     written = [write_dataset(ds, out / CASES_FILE), write_statistics(stats, out / STATISTICS_FILE)]
     if figures is not None:
         written += figures(ds, out)
