@@ -206,11 +206,15 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
 
 def local_cluster(workers: int):
     """Worker processes on this machine, one thread each, quiet, no dashboard; the scheduler's HTTP
-    endpoint on a free port (another study may hold 8787)."""
+    endpoint on a free port (another study may hold 8787). The nanny's default MALLOC_TRIM_THRESHOLD_=65536
+    (hand memory back to the system early) is left out: a flight allocates and frees tens of MB, and the
+    page faults cost it 8-10 % more CPU (measured on prototype, 5.7 against 5.2 s for three flights)."""
+    import dask
     from distributed import LocalCluster
 
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                        scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                            scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
 
 
 def warm_up_workers(client, nominal: Mapping[str, Any]) -> None:
