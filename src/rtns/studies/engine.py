@@ -204,15 +204,29 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         yield client
 
 
+# Dask's defaults for a local cluster that flies cases, measured on prototype with two shared cores:
+LOCAL_CLUSTER_CONFIG = {
+    # the nanny's MALLOC_TRIM_THRESHOLD_=65536 hands freed memory back at once: a flight allocates and frees
+    # tens of MB, and the page faults cost it 8-10 % more CPU (5.7 against 5.2 s for three flights)
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    # the monitors (event-loop tick, system and memory sampling, the task profiler every 10 ms) and work
+    # stealing, which the scheduler's queuing makes needless for tasks that all cost alike: an idle
+    # 2-worker cluster took 13 % of a core, 2.4 % without them
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.worker.profile.enabled": False,
+    "distributed.scheduler.work-stealing": False,
+}
+
+
 def local_cluster(workers: int):
-    """Worker processes on this machine, one thread each, quiet, no dashboard; the scheduler's HTTP
-    endpoint on a free port (another study may hold 8787). The nanny's default MALLOC_TRIM_THRESHOLD_=65536
-    (hand memory back to the system early) is left out: a flight allocates and frees tens of MB, and the
-    page faults cost it 8-10 % more CPU (measured on prototype, 5.7 against 5.2 s for three flights)."""
+    """Worker processes on this machine, one thread each, quiet, no dashboard, dask tuned as
+    LOCAL_CLUSTER_CONFIG says; the scheduler's HTTP endpoint on a free port (another study may hold 8787)."""
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                             scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
 
