@@ -13,7 +13,8 @@ Figures: the median over the rounds of each way's wall time; flights per minute;
 1 worker (aim ≥ 1.8); the overhead of 1 worker over the bare loop (aim < 10 %). The load average (`uptime`)
 is printed before, after and with every round: on a shared machine other work takes cores from the workers.
 So each way's CPU time is printed too (this process's, which holds the scheduler, plus every worker
-process's): the overhead in CPU seconds does not depend on what else the machine runs.
+process's): the overhead in CPU seconds does not depend on what else the machine runs, and CPU over wall
+time says how many cores a way got (2 workers on an idle machine: close to 2).
 
 Usage: python benchmarks/dispersion_throughput.py [--preset prototype] [--n 8] [--rounds 2] [--set PATH=VALUE]
 """
@@ -90,7 +91,8 @@ def main() -> None:
     median = {way: statistics.median(values) for way, values in times.items()}
     median_cpu = {way: statistics.median(values) for way, values in cpu.items()}
     for way, wall in median.items():
-        print(f"{way:<10} {wall:7.2f} s  {60 * args.n / wall:6.1f} flights/min  CPU {median_cpu[way]:6.2f} s")
+        print(f"{way:<10} {wall:7.2f} s  {60 * args.n / wall:6.1f} flights/min  CPU {median_cpu[way]:6.2f} s, "
+              f"{median_cpu[way] / wall:.2f} cores busy")
     print(f"2 workers / 1 worker speed-up: {median['1 worker'] / median['2 workers']:.2f} (aim >= 1.8)")
     print(f"overhead of 1 worker against the bare loop: "
           f"{100 * (median['1 worker'] / median['bare loop'] - 1):+.1f} % wall (aim < 10 %), "
