@@ -205,7 +205,7 @@ def outputs_against_parameters(ds: xr.Dataset, parameters: Sequence[str], output
             for group in sorted(groups):
                 member = flown & np.all([ds[p].values == v for p, v in zip(others, group)], axis=0)
                 order = np.argsort(x[member])
-                label = ", ".join(f"{p.rsplit('.', 1)[-1]}={v:g}" for p, v in zip(others, group)) or None
+                label = ", ".join(f"{'.'.join(p.split('.')[-2:])}={v:g}" for p, v in zip(others, group)) or None
                 ax.plot(x[member][order], y[member][order], "o-", markersize=4, label=label)
             if others and len(groups) <= 8:
                 ax.legend(fontsize="x-small")
@@ -237,7 +237,8 @@ def save_sweep_figures(ds: xr.Dataset, out: str | Path, parameters: Sequence[str
             if var.attrs.get("role") == "output" and var.dtype.kind == "f" and var.dims == ("case",)]
     missing = [o for o in outputs if o not in have]
     if missing:
-        raise ConfigError(f"--plot {', '.join(missing)}: not an output of these cases (they have: {', '.join(have)})")
+        raise ConfigError(f"--plot {', '.join(missing)}: not an output of these cases (they have: {', '.join(have)}); "
+                          "the cases are kept: rerun with other --plot names to draw them")
     out = Path(out)
     return [_save_png(outputs_against_parameters(ds, parameters, output), out / name)
             for output, name in zip(outputs, sweep_files(outputs))]
