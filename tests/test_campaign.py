@@ -12,7 +12,8 @@ import pytest
 
 from rtns.analysis.campaign import ALL_RUNS, CampaignError, read_campaign, read_series
 
-REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "flight_tests.json"
+# the paper's flight tests, copied as they are from ../shared/reference/flight_tests.json
+REFERENCE = Path(__file__).resolve().parent / "data" / "flight_tests.json"
 
 
 def _write_json(path: Path, data) -> Path:
@@ -27,7 +28,6 @@ def _three_runs(**extra) -> dict:
             "characteristic_times_s": {"t_w": "a description", "t1_first_unit_out": 0.4}}
 
 
-@pytest.mark.skipif(not REFERENCE.is_file(), reason=f"the reference flight tests are not at {REFERENCE}")
 def test_reads_the_papers_flight_tests_as_they_are():
     raw = json.loads(REFERENCE.read_text())
     campaign = read_campaign(REFERENCE)

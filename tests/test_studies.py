@@ -31,7 +31,7 @@ from rtns.studies.flight_tests import read_flight_tests
 from rtns.studies.sweep import design_cases, parse_parameter
 
 REPO = Path(__file__).resolve().parents[1]
-FLIGHT_TESTS = REPO.parent / "shared" / "reference" / "flight_tests.json"
+FLIGHT_TESTS = REPO / "tests" / "data" / "flight_tests.json"  # a copy of ../shared/reference's
 # prototype on a coarse mesh: a whole flight to landing in ~0.25 s
 COARSE = ["mesh.segment_length_m=0.5", "mesh.bar_grading_levels=1", "sections.wire_rope.segment_length_m=0.5"]
 SCATTER = ["thrust.scale=normal:1:0.01", "thrust.burn_time_scale=uniform:0.98:1.02",
