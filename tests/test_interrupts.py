@@ -19,7 +19,8 @@ from rtns.cli import OUTPUT_FILES
 from rtns.results.files import MARKER, OutputFolderError, staged_folder
 
 RUN = ["--preset", "prototype", "--t-end", "0.2", "--quiet"]
-PRODUCED = set(OUTPUT_FILES) - {"deployment.gif"} | {MARKER}  # what `simulate` without --animate writes
+# what `simulate` without --animate or --report writes (deployment.gif and report.html come only with those)
+PRODUCED = set(OUTPUT_FILES) - {"deployment.gif", "report.html"} | {MARKER}
 
 
 def _command(out: Path, *extra: str) -> list[str]:
