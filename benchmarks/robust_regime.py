@@ -36,7 +36,7 @@ from rtns.analysis.convergence import compare, halved
 from rtns.config.loading import ConfigError
 from rtns.simulation import SimulationError
 
-FLIGHT_TESTS = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "flight_tests.json"
+FLIGHT_TESTS = Path(__file__).resolve().parents[1] / "tests" / "data" / "flight_tests.json"  # ../shared/reference's
 # the six flight tests' spans (max − min) if the reference file lacks the per-run numbers
 TEST_SPANS_FALLBACK = {"flight_time_s": 0.16, "apex_m": 0.86, "range_m": 0.61}
 TEST_KEYS = {"flight_time_s": "flight_time_Tf_s", "apex_m": "apex_Ymax_m", "range_m": "range_Xmax_m"}

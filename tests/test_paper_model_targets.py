@@ -13,7 +13,7 @@ import pytest
 from rtns.analysis.campaign import read_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = ROOT.parent / "shared" / "reference" / "flight_tests.json"
+REFERENCE = ROOT / "tests" / "data" / "flight_tests.json"  # a copy of ../shared/reference's
 TARGETS = ROOT / "docs" / "experiments" / "paper-model-targets.toml"
 # factor in the campaign → (the tests' name, the paper's error name, how far the two ends may disagree): the
 # paper rounds its errors to 0.01 s / 0.01 m / 0.001 s, so the two ends pin one value to about that
@@ -23,7 +23,6 @@ FACTORS = {"flight_time_s": ("flight_time_Tf_s", "Tf_s", 0.03),
            "first_bar_release_s": ("first_bar_pullout_time_tw_s", "t_w_s", 0.001)}
 
 
-@pytest.mark.skipif(not REFERENCE.is_file(), reason=f"the reference flight tests are not at {REFERENCE}")
 @pytest.mark.parametrize("factor", sorted(FACTORS))
 def test_paper_model_targets_follow_from_the_tests_and_the_papers_errors(factor):
     raw = json.loads(REFERENCE.read_text())
