@@ -107,3 +107,32 @@ def test_an_output_folder_under_a_file_is_refused_before_the_run(tmp_path):
     with pytest.raises(OutputFolderError, match="cannot write the output folder"):
         with staged_folder(tmp_path / "file" / "run"):
             pytest.fail("the block must not run")
+
+
+def test_a_signal_that_lands_inside_an_extensions_import_ends_as_that_signal(monkeypatch, capsys):
+    """Ctrl-C or SIGTERM during a C extension's initialisation surfaces as its ImportError, raised from the
+    signal: still one line and 130 or 143, not a traceback."""
+    import rtns.cli as cli
+
+    for signal_exception, code in ((KeyboardInterrupt(), 130), (SystemExit(143), 143)):
+        def broken_import(args, raised=signal_exception):
+            try:
+                raise raised
+            except BaseException as err:
+                raise ImportError("initialization failed") from err
+
+        monkeypatch.setattr(cli, "_command", broken_import)
+        assert cli.main(["presets"]) == code
+        if code == 130:
+            assert capsys.readouterr().err == "rtns: interrupted\n"
+
+
+def test_an_ordinary_error_is_not_taken_for_an_interrupt(monkeypatch):
+    import rtns.cli as cli
+
+    def broken(args):
+        raise ImportError("a real bug")
+
+    monkeypatch.setattr(cli, "_command", broken)
+    with pytest.raises(ImportError, match="a real bug"):
+        cli.main(["presets"])

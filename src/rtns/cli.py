@@ -345,8 +345,28 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("rtns: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
+        except Exception as err:
+            # a signal that lands while a C extension initialises comes out as that extension's ImportError
+            cause = _signal_behind(err)
+            if cause is None:
+                raise
+            if isinstance(cause, KeyboardInterrupt):
+                print("rtns: interrupted", file=sys.stderr)
+                return EXIT_INTERRUPTED
+            return EXIT_TERMINATED
         finally:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _signal_behind(err: BaseException) -> BaseException | None:
+    """The Ctrl-C or SIGTERM an exception was raised from, if any (its chain of causes and contexts)."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        seen.add(id(err))
+        if isinstance(err, KeyboardInterrupt) or (isinstance(err, SystemExit) and err.code == EXIT_TERMINATED):
+            return err
+        err = err.__cause__ or err.__context__
+    return None
 
 
 def _command(args) -> int:
