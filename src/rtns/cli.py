@@ -328,7 +328,8 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _terminate)
     with warnings.catch_warnings():
         try:
-            from rtns.simulation import RunWarning  # numba loads here, inside the reach of Ctrl-C's handling
+            _load_libraries(args)
+            from rtns.simulation import RunWarning
 
             # rtns's own warnings, one line each; the libraries' (statics' fallbacks probe singular steps on
             # purpose) would only bury them
@@ -356,6 +357,31 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_TERMINATED
         finally:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _load_libraries(args) -> None:
+    """Import the command's libraries (numba, scipy, xarray, matplotlib: about a second) with Ctrl-C and
+    SIGTERM held back, and act on a signal that came once they are loaded. A signal inside a C extension's
+    initialisation breaks the extension's import, and the interpreter then dies of the signal even when the
+    error is handled."""
+    import importlib
+
+    modules = ["rtns.simulation"]
+    if args.command == "simulate" and not (args.no_plots and not args.animate and not args.report):
+        modules.append("rtns.plots.figures")
+    pending: list[int] = []
+    held = {signum: signal.signal(signum, lambda number, _frame: pending.append(number))
+            for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for name in modules:
+            importlib.import_module(name)
+    finally:
+        for signum, handler in held.items():
+            signal.signal(signum, handler)
+    if signal.SIGTERM in pending:
+        _terminate(signal.SIGTERM, None)
+    if pending:
+        raise KeyboardInterrupt
 
 
 def _signal_behind(err: BaseException) -> BaseException | None:
