@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rtns.config.loading import ConfigError
+from rtns.config.errors import ConfigError
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators, kinds
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
-from rtns.core.stepping import align_to_output, fastest_node, highest_rate, node_rates, stable_step
+from rtns.core.stepping import align_to_output, fastest_node, highest_rate, stable_step
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
 from rtns.system.assembly import System, build_system, ground_stiffness_per_mass
@@ -51,6 +51,7 @@ class StepChoice:
     rate_max: float
     rule: str
     substeps: int = 1  # Verlet's sub-steps of the sub-stepped sections per step
+    capped: bool = False  # the step is the sub-stepped sections' resonance cap, not the rule on the rest
 
 
 def _bridle(config: SystemConfig, system: System) -> Bridle:
@@ -162,17 +163,18 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
         if not math.isfinite(dt):
             dt = num.output_interval_s
     dt, sample_every = align_to_output(min(dt, num.output_interval_s), num.output_interval_s)
-    substeps = 1
+    substeps, capped = 1, False
     if np.any(model.sub_stepped):
         fast = highest_rate(system, elements=model.sub_stepped)
         if num.dt_s is None and dt > MTS_RESONANCE * math.pi / fast:
             # multiple time stepping pumps energy into the fast modes once the step nears their half period
             dt, sample_every = align_to_output(MTS_RESONANCE * math.pi / fast, num.output_interval_s)
+            capped = True
             rule += (f", capped at {MTS_RESONANCE} x half the sub-stepped sections' shortest period"
                      f"{_set_by(system, model, model.sub_stepped, bridle=False)}")
         substeps = max(1, math.ceil(dt / stable_step(num.integrator, num.safety_factor, fast)))
         rule += f", {substeps} sub-steps of {', '.join(num.sub_stepped_sections)}"
-    return StepChoice(dt, sample_every, rate, rule, substeps)
+    return StepChoice(dt, sample_every, rate, rule, substeps, capped)
 
 
 def _set_by(system: System, model: Model, elements: np.ndarray, bridle: bool = True) -> str:
@@ -192,26 +194,25 @@ def _retaining_span(system: System) -> np.ndarray:
 def estimated_wall_time(config: SystemConfig, system: System, model: Model, step: StepChoice) -> float:
     """Seconds the integration would take here up to numerics.t_end_s (an upper bound: most runs land first)."""
     steps = config.numerics.t_end_s / step.dt
-    fast_nodes = np.count_nonzero(np.bincount(np.flatnonzero(model.sub_stepped), minlength=system.n_nodes)
-                                  + np.bincount(np.flatnonzero(model.sub_stepped) + 1, minlength=system.n_nodes))
+    fast = np.zeros(system.n_nodes, dtype=bool)  # the nodes at either end of a sub-stepped element
+    fast[:-1] |= model.sub_stepped
+    fast[1:] |= model.sub_stepped
+    fast_nodes = np.count_nonzero(fast)
     per_step = EVALUATIONS_PER_STEP[config.numerics.integrator] * system.n_nodes
     if step.substeps > 1:
         per_step += step.substeps * fast_nodes
     return steps * per_step * NODE_EVALUATION_S
 
 
-def _what_sets_the_step(config: SystemConfig, system: System, model: Model) -> str:
+def _what_sets_the_step(config: SystemConfig, system: System, model: Model, step: StepChoice) -> str:
     if config.numerics.dt_s is not None:
         return "the step is numerics.dt_s (--dt)"
-    num = config.numerics
-    slow = node_rates(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped)
-    fast = node_rates(system, elements=model.sub_stepped)
-    by_fast = np.any(model.sub_stepped) and MTS_RESONANCE * math.pi / fast.max() < stable_step(
-        num.integrator, num.safety_factor, slow.max())
-    rates = fast if by_fast else slow
-    node = int(np.argmax(rates))
-    if not by_fast and model.ground.omega2 > 0.5 * rates[node] ** 2:
-        return f"ground.contact_frequency_hz = {config.ground.contact_frequency_hz:g} sets the step"
+    if step.capped:
+        node = fastest_node(system, elements=model.sub_stepped)
+    else:
+        node = fastest_node(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped)
+        if model.ground.omega2 > 0.5 * step.rate_max**2:
+            return f"ground.contact_frequency_hz = {config.ground.contact_frequency_hz:g} sets the step"
     touching = [e for e in (node - 1, node) if 0 <= e < system.n_nodes - 1]
     shortest = min(system.rest_length[e] for e in touching)
     return (f"node {node} ({system.node_section[node]}) sets the step: {system.node_mass[node]:.3g} kg on elements "
@@ -222,7 +223,7 @@ def _screen(config: SystemConfig, system: System, model: Model, step: StepChoice
     """Refuse, before integrating, a layout that starts overstretched, a fixed step past the integrator's
     stability bound and a run that would take hours (unless ``force``); warn of a step past the rule."""
     num = config.numerics
-    strain = np.linalg.norm(np.diff(system.node_position, axis=0), axis=1) / system.rest_length - 1.0
+    strain = system.element_strain(system.node_position)
     worst = int(np.argmax(strain)) if strain.size else 0
     if strain.size and strain[worst] > num.max_strain:
         raise ConfigError(
@@ -250,7 +251,7 @@ def _screen(config: SystemConfig, system: System, model: Model, step: StepChoice
         hours = f"{wall / 3600:.3g} h" if wall > 3600 else f"{wall / 60:.3g} min"
         why = (f"this run would take about {hours} here: {system.n_nodes} nodes, up to {num.t_end_s / step.dt:.3g} "
                f"steps of {step.dt:.3g} s to numerics.t_end_s = {num.t_end_s:g} s; "
-               f"{_what_sets_the_step(config, system, model)}")
+               f"{_what_sets_the_step(config, system, model, step)}")
         if not force:
             raise ConfigError(f"{why}. Coarsen the mesh or fix the value, or force it (--force)")
         warnings.warn(why, RunWarning, stacklevel=3)

@@ -182,6 +182,10 @@ class Section(Strict):
     tangential_drag_coefficient: Coefficient = Field(0.0, description="C_t on w per unit length")
     supporting_bar_drag_area_m2: float = Field(0.0, ge=0, le=100, description="C_d·A of each supporting bar")
 
+    def segment_count(self, mesh_segment_length_m: float) -> int:
+        """Equal segments in one unit: its own segment length, else the mesh's (before any grading at bars)."""
+        return max(1, round(self.length_m / (self.segment_length_m or mesh_segment_length_m)))
+
     @property
     def axial_stiffness_N(self) -> float:
         return self.modulus_GPa * 1e9 * self.area_mm2 * 1e-6
@@ -428,9 +432,8 @@ class SystemConfig(Strict):
         else:
             counts = {}
             for i, s in enumerate(self.sections or []):
-                target = s.segment_length_m or self.mesh.segment_length_m
                 graded = 2 * self.mesh.bar_grading_levels if s.supporting_bar_mass_kg is not None else 0
-                counts[i] = s.units * (max(1, round(s.length_m / target)) + graded)
+                counts[i] = s.units * (s.segment_count(self.mesh.segment_length_m) + graded)
             nodes = sum(counts.values()) + 1
             worst = max(counts, key=counts.get)
             s = self.sections[worst]

@@ -45,7 +45,7 @@ def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
             tail = rq[1:3] - r.tail_distance * np.array([np.cos(rq[0]), np.sin(rq[0])])
             stretch = max(0.0, float(np.hypot(*(pos[0] - tail))) - length0)
             elastic_bridle = 0.5 * stiffness * stretch**2
-    strain = np.hypot(*np.diff(pos, axis=0).T) / system.rest_length - 1.0
+    strain = system.element_strain(pos)
     elastic = float(
         np.sum(stored_energy(system.law_id, system.law_params, system.axial_stiffness, system.rest_length, strain,
                              peak))

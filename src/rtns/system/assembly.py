@@ -82,6 +82,10 @@ class System:
     def n_nodes(self) -> int:
         return self.node_mass.size
 
+    def element_strain(self, position: np.ndarray) -> np.ndarray:
+        """Each element's strain with its nodes at ``position`` (n, 2): chord over rest length, less one."""
+        return np.hypot(*np.diff(position, axis=0).T) / self.rest_length - 1.0
+
     @property
     def bar_nodes(self) -> np.ndarray:
         return np.flatnonzero(self.node_is_bar)
@@ -303,8 +307,7 @@ def _line_parts(config: SystemConfig, rocket: RocketBody) -> dict:
 
     levels = config.mesh.bar_grading_levels
     for k, s in enumerate(sections):
-        target = s.segment_length_m or config.mesh.segment_length_m
-        n_seg = max(1, round(s.length_m / target))
+        n_seg = s.segment_count(config.mesh.segment_length_m)
         has_bars = s.supporting_bar_mass_kg is not None
         bar_before = k > 0 and sections[k - 1].supporting_bar_mass_kg is not None  # the last bar starts this one
         bar_after = k + 1 < len(sections) and sections[k + 1].supporting_bar_mass_kg is not None
