@@ -136,3 +136,18 @@ def test_an_ordinary_error_is_not_taken_for_an_interrupt(monkeypatch):
     monkeypatch.setattr(cli, "_command", broken)
     with pytest.raises(ImportError, match="a real bug"):
         cli.main(["presets"])
+
+
+def test_a_signal_held_back_is_delivered_once_the_block_ends():
+    """Ctrl-C inside signals_held does not break the block off; it arrives, once, when the block ends."""
+    from rtns.interrupts import signals_held
+
+    finished = []
+    with pytest.raises(KeyboardInterrupt):
+        with signals_held():
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs between bytecodes: give it the chance to break in
+            finished.append(True)
+    assert finished == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -361,27 +361,17 @@ def main(argv: list[str] | None = None) -> int:
 
 def _load_libraries(args) -> None:
     """Import the command's libraries (numba, scipy, xarray, matplotlib: about a second) with Ctrl-C and
-    SIGTERM held back, and act on a signal that came once they are loaded. A signal inside a C extension's
-    initialisation breaks the extension's import, and the interpreter then dies of the signal even when the
-    error is handled."""
+    SIGTERM held back (rtns.interrupts)."""
     import importlib
+
+    from rtns.interrupts import signals_held
 
     modules = ["rtns.simulation"]
     if args.command == "simulate" and not (args.no_plots and not args.animate and not args.report):
         modules.append("rtns.plots.figures")
-    pending: list[int] = []
-    held = {signum: signal.signal(signum, lambda number, _frame: pending.append(number))
-            for signum in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    with signals_held():
         for name in modules:
             importlib.import_module(name)
-    finally:
-        for signum, handler in held.items():
-            signal.signal(signum, handler)
-    if signal.SIGTERM in pending:
-        _terminate(signal.SIGTERM, None)
-    if pending:
-        raise KeyboardInterrupt
 
 
 def _signal_behind(err: BaseException) -> BaseException | None:

@@ -17,6 +17,7 @@ from rtns.config.schema import SystemConfig
 from rtns.core import integrators, kinds
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
 from rtns.core.stepping import align_to_output, fastest_node, highest_rate, stable_step
+from rtns.interrupts import signals_held
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
 from rtns.system.assembly import System, build_system, ground_stiffness_per_mass
@@ -262,7 +263,8 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
 
     ``force`` runs what would otherwise be refused before integrating: a fixed step past the stability bound,
     a run estimated to take longer than RUN_LIMIT_S."""
-    system = build_system(config)
+    with signals_held():  # statics evaluates the kernels' forces: numba compiles them on first use
+        system = build_system(config)
     model = make_model(config, system)
     step = choose_step(config, system, model)
     _screen(config, system, model, step, force)
@@ -291,7 +293,6 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
     buffers = _Buffers(chunk // step.sample_every + 2, y.size, system.n_nodes - 1)
     status = np.zeros(4, dtype=np.int64)
     y0 = y.copy()
-    initial_acceleration = _largest_free_acceleration(model, y0, kind, latches)
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
@@ -299,7 +300,9 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
             tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
         )
 
-    run(0, 0, 0.0)  # compile or load the kernels before the clock starts
+    with signals_held():  # compile or load the kernels before the clock starts; Ctrl-C waits for numba
+        initial_acceleration = _largest_free_acceleration(model, y0, kind, latches)
+        run(0, 0, 0.0)
     bar = _progress(progress, num.t_end_s)
     samples: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     done = 0
