@@ -88,10 +88,11 @@ def test_stable_step_rule_on_a_two_node_chain_is_its_own_frequency():
 # --- velocity Verlet with multiple time stepping ---------------------------------------------------------------
 
 
-def _stiff_and_soft_line(integrator, dt=None, sub_stepped=()):
+def _stiff_and_soft_line(integrator, dt=None, sub_stepped=(), stiff_damping_ratio=0.0):
     """A 10 kg rocket, no gravity, towing on a swivel strap a line of a stiff section (0.5 m of EA = 1e7 N in
-    0.125 m segments, a steel rope) and a soft one (1 m of EA = 1e4 N) to a fixing point, laid straight at
-    rest length; a constant thrust stretches the soft section, the stiff one rings."""
+    0.125 m segments, a steel rope; material damping ``stiff_damping_ratio`` at 75 Hz) and a soft one (1 m of
+    EA = 1e4 N) to a fixing point, laid straight at rest length; a constant thrust stretches the soft
+    section, the stiff one rings."""
     numerics = {"integrator": integrator, "t_end_s": 0.3, "output_interval_s": 1e-3, "stop_at_landing": False,
                 "sub_stepped_sections": list(sub_stepped)}
     if dt is not None:
@@ -105,7 +106,8 @@ def _stiff_and_soft_line(integrator, dt=None, sub_stepped=()):
                                                                   stiffness_N_per_m=1e5, damping_ratio=0.0)),
         thrust=dict(kind="constant", thrust_N=100.0, burn_time_s=10.0),
         environment=dict(gravity_mps2=0.0),
-        sections=[section("stiff", 0.5, 1e7, 0.125), section("soft", 1.0, 1e4, 0.25)],
+        sections=[dict(section("stiff", 0.5, 1e7, 0.125), damping_ratio=stiff_damping_ratio,
+                       damping_reference_frequency_hz=75.0), section("soft", 1.0, 1e4, 0.25)],
         fixing_point=dict(x_m=-0.25 - 0.1 - 1.5, y_m=1.0),
         numerics=numerics,
     )
@@ -138,3 +140,27 @@ def test_verlet_sub_steps_a_stiff_section_and_keeps_second_order():
     # undamped and conservative: the energy account closes to the trapezoid's second-order error
     e = runs[1].summary()["energy"]
     assert abs(e["residual_J"]) < 1e-4 * e["thrust_work_J"]
+
+
+def test_damped_sub_stepped_sections_need_no_resonance_cap():
+    """Impulse multiple time stepping resonates at a step of about a whole period of the sub-stepped modes
+    (2π/ω_fast): undamped, the line there is 20 % off RK4. With 1 % material damping in the stiff section its
+    viscoelastic branches, advanced by backward Euler once per step, take out what the impulses pump in: at
+    that step the damped line is within 1e-3 of RK4 (measured 7e-4), and the step rule, which caps the
+    undamped line below half that period, caps the damped one at the whole period instead."""
+    def error(zeta, dt=None):
+        reference = rtns.simulate(_stiff_and_soft_line("rk4", stiff_damping_ratio=zeta)).dataset.rocket_x.values
+        run = rtns.simulate(_stiff_and_soft_line("verlet", dt=dt, sub_stepped=["stiff"], stiff_damping_ratio=zeta),
+                            force=True)
+        return np.max(np.abs(run.dataset.rocket_x.values - reference)) / np.ptp(reference), run.summary()
+
+    resonant = 4e-5  # ω_fast ≈ 1.6e5 rad/s
+    undamped, _ = error(0.0, resonant)
+    damped, _ = error(0.01, resonant)
+    assert undamped > 0.05
+    assert damped < 1e-3
+    _, undamped_rule = error(0.0)
+    damped_default, damped_rule = error(0.01)
+    assert "capped at 0.9 x half" in undamped_rule["step_rule"] and "capped at 2.0 x half" in damped_rule["step_rule"]
+    assert damped_rule["dt_s"] > 2 * undamped_rule["dt_s"]
+    assert damped_default < 1e-3

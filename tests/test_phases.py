@@ -12,7 +12,7 @@ from rtns.results.phases import phase_averages, time_average
 
 # a coarse, short prototype: the first two bars leave the container by 0.45 s
 SHORT_PROTOTYPE = ["mesh.segment_length_m=0.5", "sections.wire_rope.segment_length_m=0.5",
-                   "mesh.bar_grading_levels=1", "numerics.t_end_s=0.6"]
+                   "mesh.bar_grading_levels=1", "numerics.t_end_s=0.6", "numerics.output_interval_s=2.5e-4"]
 
 
 def test_linear_quantity_averages_to_its_midpoint_value():
@@ -69,6 +69,7 @@ def test_mean_vx_is_the_displacement_over_the_time(short_flight):
     out = short_flight.phase_averages(bounds)
     x = np.interp(bounds, ds.time.values, ds.rocket_x.values)
     expected = np.diff(x) / np.diff(bounds)
-    # the samples' straight lines against the exact integral: off by (1 ms)² times v_x's curvature
+    # the samples' straight lines against the exact integral: off by the sampling of v_x, which the strap rings
+    # at ~250 Hz (measured: 4.6e-5 at these 0.25 ms samples, 1.8e-4 at 1 ms)
     assert out["vx_mps"] == pytest.approx(expected.tolist(), rel=1e-4)
     assert out["speed_mps"][0] >= out["vx_mps"][0]

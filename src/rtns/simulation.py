@@ -39,10 +39,16 @@ NODE_EVALUATION_S = 4e-8
 EVALUATIONS_PER_STEP = {"rk4": 4, "symplectic_euler": 1, "verlet": 2}
 
 
-# Verlet's multiple time stepping stays below this fraction of the sub-stepped modes' half period
-# (ω_fast·dt < 0.9π): measured on tests/test_integrators.py's stiff-and-soft line, the error grows 2000-fold
-# between 0.9π and 2.6π (the resonance of impulse multiple time stepping, Biesiadecki & Skeel 1993)
+# Verlet's multiple time stepping stays below a fraction of the sub-stepped modes' half period, measured on
+# tests/test_integrators.py's stiff-and-soft line: undamped, ω_fast·dt < 0.9π (the error grows 2000-fold between
+# 0.9π and 2.6π, the resonance of impulse multiple time stepping, Biesiadecki & Skeel 1993); when every
+# sub-stepped section has at least MTS_DAMPING_RATIO of material damping, ω_fast·dt < 2π: their viscoelastic
+# branches, advanced by backward Euler once per step (rtns.core.damping, L-stable), take out of every step what
+# the impulses pump into modes the step cannot follow (at 1 % damping the error is at most 0.1 % of the motion
+# from 0.9π to 2.3π, 0.5 % at 3.3π, 14 % at 5π; undamped, up to 150 % from 0.9π to 2.3π)
 MTS_RESONANCE = 0.9
+MTS_RESONANCE_DAMPED = 2.0
+MTS_DAMPING_RATIO = 0.01
 
 
 @dataclass(frozen=True)
@@ -167,11 +173,14 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
     substeps, capped = 1, False
     if np.any(model.sub_stepped):
         fast = highest_rate(system, elements=model.sub_stepped)
-        if num.dt_s is None and dt > MTS_RESONANCE * math.pi / fast:
+        damped = all(s.damping_ratio >= MTS_DAMPING_RATIO for s in config.sections
+                     if s.name in num.sub_stepped_sections)
+        resonance = MTS_RESONANCE_DAMPED if damped else MTS_RESONANCE
+        if num.dt_s is None and dt > resonance * math.pi / fast:
             # multiple time stepping pumps energy into the fast modes once the step nears their half period
-            dt, sample_every = align_to_output(MTS_RESONANCE * math.pi / fast, num.output_interval_s)
+            dt, sample_every = align_to_output(resonance * math.pi / fast, num.output_interval_s)
             capped = True
-            rule += (f", capped at {MTS_RESONANCE} x half the sub-stepped sections' shortest period"
+            rule += (f", capped at {resonance} x half the sub-stepped sections' shortest period"
                      f"{_set_by(system, model, model.sub_stepped, bridle=False)}")
         substeps = max(1, math.ceil(dt / stable_step(num.integrator, num.safety_factor, fast)))
         rule += f", {substeps} sub-steps of {', '.join(num.sub_stepped_sections)}"
@@ -192,31 +201,40 @@ def _retaining_span(system: System) -> np.ndarray:
     return np.array([elements[0], elements[-1] + 1, system.rest_length[elements].sum()], dtype=float)
 
 
-def estimated_wall_time(config: SystemConfig, system: System, model: Model, step: StepChoice) -> float:
-    """Seconds the integration would take here up to numerics.t_end_s (an upper bound: most runs land first)."""
-    steps = config.numerics.t_end_s / step.dt
+def _node_evaluations(config: SystemConfig, system: System, model: Model, step: StepChoice) -> tuple[int, int]:
+    """Node evaluations of one step: (whole model, sub-steps of the sub-stepped sections' nodes)."""
     fast = np.zeros(system.n_nodes, dtype=bool)  # the nodes at either end of a sub-stepped element
     fast[:-1] |= model.sub_stepped
     fast[1:] |= model.sub_stepped
-    fast_nodes = np.count_nonzero(fast)
-    per_step = EVALUATIONS_PER_STEP[config.numerics.integrator] * system.n_nodes
-    if step.substeps > 1:
-        per_step += step.substeps * fast_nodes
-    return steps * per_step * NODE_EVALUATION_S
+    sub = step.substeps * np.count_nonzero(fast) if step.substeps > 1 else 0
+    return EVALUATIONS_PER_STEP[config.numerics.integrator] * system.n_nodes, sub
+
+
+def estimated_wall_time(config: SystemConfig, system: System, model: Model, step: StepChoice) -> float:
+    """Seconds the integration would take here up to numerics.t_end_s (an upper bound: most runs land first)."""
+    steps = config.numerics.t_end_s / step.dt
+    return steps * sum(_node_evaluations(config, system, model, step)) * NODE_EVALUATION_S
 
 
 def _what_sets_the_step(config: SystemConfig, system: System, model: Model, step: StepChoice) -> str:
     if config.numerics.dt_s is not None:
         return "the step is numerics.dt_s (--dt)"
-    if step.capped:
+    whole, sub = _node_evaluations(config, system, model, step)
+    if step.capped or sub > whole:  # the sub-stepped sections' fastest node is what the run pays for
         node = fastest_node(system, elements=model.sub_stepped)
+        if not step.capped:
+            return f"{step.substeps} sub-steps a step: " + _node_and_elements(system, node, "sets the sub-step")
     else:
         node = fastest_node(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped)
         if model.ground.omega2 > 0.5 * step.rate_max**2:
             return f"ground.contact_frequency_hz = {config.ground.contact_frequency_hz:g} sets the step"
+    return _node_and_elements(system, node, "sets the step")
+
+
+def _node_and_elements(system: System, node: int, what: str) -> str:
     touching = [e for e in (node - 1, node) if 0 <= e < system.n_nodes - 1]
     shortest = min(system.rest_length[e] for e in touching)
-    return (f"node {node} ({system.node_section[node]}) sets the step: {system.node_mass[node]:.3g} kg on elements "
+    return (f"node {node} ({system.node_section[node]}) {what}: {system.node_mass[node]:.3g} kg on elements "
             f"down to {shortest:.3g} m long (EA = {system.axial_stiffness[touching].max():.3g} N)")
 
 
