@@ -890,8 +890,9 @@ def test_lumping_puts_half_of_each_segment_on_either_end_and_bars_and_fitting_on
 
 
 def test_branch_update_conserves_momentum_and_only_dissipates():
-    """relax_branches on a free chain moving at random: internal forces, so Σ m·v is unchanged; the kinetic
-    energy it removes is booked (and is ≥ 0 as backward Euler guarantees)."""
+    """relax_branches on a free chain moving at random solves backward Euler's equations, T_b⁺ = a·(T_b +
+    k_b·h·dl/dt⁺) with dl/dt⁺ from the updated velocities and M·Δv = h·Σ ΔT·(±u); the forces are internal, so
+    Σ m·v is unchanged; the kinetic energy it removes is booked (and is ≥ 0 as backward Euler guarantees)."""
     from rtns.core.damping import relax_branches
 
     cfg = payout_config(zeta=0.1)
@@ -914,9 +915,26 @@ def test_branch_update_conserves_momentum_and_only_dissipates():
         return (m * vx).sum(), (m * vy).sum(), 0.5 * (m * (vx**2 + vy**2)).sum()
 
     before = momentum_and_kinetic_energy()
-    relax_branches(model, y, kind, 1e-4, branch, energy, np.empty((n, 2, 2)), np.empty((n - 1, 2, 2)),
-                   np.empty((n - 1, 2, 2)), np.empty((n, 2)), np.empty((n - 1, 2)))
+    branch_before, v_before = branch.copy(), y[ndof + 3:].reshape(n, 2).copy()
+    h = 1e-4
+    relax_branches(model, y, kind, h, branch, energy, np.empty(n - 1), np.empty(n - 1), np.empty(n - 1),
+                   np.empty((n - 1, 2)))
     after = momentum_and_kinetic_energy()
+    pos, vel = y[3:ndof].reshape(n, 2), y[ndof + 3:].reshape(n, 2)
+    chord = np.diff(pos, axis=0)
+    length = np.hypot(chord[:, 0], chord[:, 1])
+    unit = chord / length[:, None]
+    loaded = (length > system.rest_length) & (model.branch_stiffness > 0)
+    assert 0 < loaded.sum() < n - 1  # both taut and slack elements
+    ldot = np.einsum("ij,ij->i", unit, np.diff(vel, axis=0))
+    a = 1.0 / (1.0 + h / model.branch_time)
+    expected = np.where(loaded, a * (branch_before + model.branch_stiffness * h * ldot), 0.0)
+    np.testing.assert_allclose(branch, expected, rtol=1e-9, atol=1e-9 * np.abs(branch_before).max())
+    pull = np.zeros((n, 2))
+    increment = np.where(loaded, branch - branch_before, 0.0)[:, None] * unit
+    pull[:-1] += increment
+    pull[1:] -= increment
+    np.testing.assert_allclose(vel - v_before, h * pull / m[:, None], rtol=1e-9, atol=1e-12)
     assert after[0] == pytest.approx(before[0], abs=1e-9 * abs(before[2]) ** 0.5)
     assert after[1] == pytest.approx(before[1], abs=1e-9 * abs(before[2]) ** 0.5)
     assert energy[P_DAMPING] == pytest.approx(after[2] - before[2], rel=1e-12)

@@ -230,7 +230,7 @@ def _break_away(model, t, kind, tension, latches, track):
 
 # work arrays of one step, allocated once per call of `advance`
 Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
-                           "stage", "diag", "upper", "lower", "rhs", "unit"])
+                           "stage", "diag", "upper", "rhs", "unit"])
 
 
 @njit(cache=True)
@@ -238,8 +238,7 @@ def new_work(n, size):
     m = max(n - 1, 0)
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-                np.empty(size), np.empty((n, 2, 2)), np.empty((m, 2, 2)), np.empty((m, 2, 2)), np.empty((n, 2)),
-                np.empty((m, 2)))
+                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)))
 
 
 @njit(cache=True)
@@ -391,7 +390,7 @@ def advance(
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
-            relax_branches(model, y, kind, dt, branch, energy, w.diag, w.upper, w.lower, w.rhs, w.unit)
+            relax_branches(model, y, kind, dt, branch, energy, w.diag, w.upper, w.rhs, w.unit)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     if integrator == VERLET and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)
