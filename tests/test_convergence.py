@@ -34,6 +34,23 @@ def test_variants_refine_and_perturb():
     assert compared_with == "base"
 
 
+def test_each_section_is_halved_on_its_own():
+    config = rtns.load_config(preset="prototype")
+    named = variants(config, base_dt=4e-5, each_section=True)
+    for section in config.sections:
+        refined, compared_with = named[f"{section.name} segment/2"]
+        assert compared_with == "base"
+        own = section.segment_length_m or config.mesh.segment_length_m
+        for other in config.sections:  # only that section's segments change
+            got = refined.section(other.name).segment_length_m
+            if other.name == section.name:
+                assert got == pytest.approx(own / 2)
+            else:
+                assert got == other.segment_length_m
+        assert refined.mesh.segment_length_m == config.mesh.segment_length_m
+    assert not any(name.endswith(" segment/2") for name in variants(config, base_dt=4e-5))
+
+
 def test_compare_takes_each_refinement_against_the_mesh_before_it():
     base = {"flight_time_s": 2.0, "range_m": 40.0, "apex_m": 10.0, "first_bar_release_s": 0.2}
     half = dict(base, flight_time_s=2.010)  # 10 ms from the base: fails

@@ -80,6 +80,8 @@ def _parser() -> argparse.ArgumentParser:
     conv.add_argument("--refinements", type=int, default=2, choices=range(1, 5), metavar="N",
                       help="halvings of the segment length, each compared with the mesh before (default 2)")
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
+    conv.add_argument("--each-section", action="store_true",
+                      help="also halve each section's segments on its own, each against the base")
     conv.add_argument("--force", action="store_true", help="run even runs estimated to take long")
     sub.add_parser("presets", help="list the shipped presets")
     comp = sub.add_parser("compare", help="compare a run with flight tests: comparison.json/.md/.csv, figures, "
@@ -253,7 +255,7 @@ def _convergence(args) -> int:
         base, runs, comparisons = convergence_study(
             config, partial(simulate, force=args.force), args.rel_tol, args.time_tol,
             progress=lambda name: print(f"running {name} ...", flush=True),
-            refinements=args.refinements,
+            refinements=args.refinements, each_section=args.each_section,
         )
     except SimulationError as err:
         print(f"rtns: {err}", file=sys.stderr)

@@ -1,6 +1,9 @@
 """Do a configuration's answers converge? Rerun it with dt/2, with the segment length halved (once, or
-repeatedly: default → half → quarter …), and with the launcher moved by 1 mm, and compare the key results:
-each halving against the mesh before it, everything else against the base run.
+repeatedly: default → half → quarter …), optionally with each section's segments halved on its own, and with
+the launcher moved by 1 mm, and compare the key results: each halving against the mesh before it,
+everything else against the base run. Halving one section at a time finds a section whose refinement moves
+the answer where halving everything together happens to cancel (`prototype`'s wire rope: a slack tow's
+re-snatch, docs/modelling-log.md).
 
 A result passes when it changes by less than ``rel_tol`` (0.5 %) of its value; times (flight time, first
 bar release) by less than ``time_tol_s`` (5 ms) instead. A result present in one run and missing in the
@@ -56,8 +59,16 @@ def halved(config: SystemConfig) -> SystemConfig:
     return validate(apply_overrides(config.model_dump(mode="json"), items))
 
 
-def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3,
-             refinements: int = 1) -> dict[str, tuple[SystemConfig, str]]:
+def section_halved(config: SystemConfig, index: int) -> SystemConfig:
+    """The configuration with section ``index``'s segments alone halved (its own length, or the mesh's)."""
+    section = config.sections[index]
+    length = section.segment_length_m if section.segment_length_m is not None else config.mesh.segment_length_m
+    return validate(apply_overrides(config.model_dump(mode="json"),
+                                    [f"sections.{index}.segment_length_m={length / 2!r}"]))
+
+
+def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3, refinements: int = 1,
+             each_section: bool = False) -> dict[str, tuple[SystemConfig, str]]:
     """The refined and perturbed configurations, named, each with the name of the run it is compared with
     ("base", or the mesh one halving coarser)."""
     data = config.model_dump(mode="json")
@@ -68,6 +79,9 @@ def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3,
         name = f"segment/{2**level}"
         out[name] = (mesh, reference)
         reference = name
+    if each_section:
+        for i, section in enumerate(config.sections or []):
+            out[f"{section.name} segment/2"] = (section_halved(config, i), "base")
     rocket = config.rocket
     if rocket is not None:
         for axis, field in (("x", "centroid_x_m"), ("y", "centroid_y_m")):
@@ -92,12 +106,13 @@ def compare(base: dict[str, Any], runs: dict[str, dict[str, Any]], rel_tol=0.005
 
 
 def convergence_study(config: SystemConfig, simulate, rel_tol=0.005, time_tol_s=0.005, progress=None,
-                      refinements: int = 1):
+                      refinements: int = 1, each_section: bool = False):
     """Run the base and every variant with ``simulate(config) -> Result``; returns (base summary, runs,
     comparisons)."""
     base = simulate(config).summary()
     runs, references = {}, {}
-    for name, (variant, reference) in variants(config, base["dt_s"], refinements=refinements).items():
+    named = variants(config, base["dt_s"], refinements=refinements, each_section=each_section)
+    for name, (variant, reference) in named.items():
         if progress is not None:
             progress(name)
         runs[name] = simulate(variant).summary()
