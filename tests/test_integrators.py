@@ -164,3 +164,18 @@ def test_damped_sub_stepped_sections_need_no_resonance_cap():
     assert "capped at 0.9 x half" in undamped_rule["step_rule"] and "capped at 2.0 x half" in damped_rule["step_rule"]
     assert damped_rule["dt_s"] > 2 * undamped_rule["dt_s"]
     assert damped_default < 1e-3
+
+
+def test_prototype_steps_on_its_net_not_on_the_steel_resonance_cap():
+    """The shipped preset's damped steel (1 %) is capped at its whole period, which lies beyond the step the
+    net's finest graded segments allow: the step comes from the net, uncapped (were the steel capped at 0.9π,
+    the step would fall from 5.26e-5 to 4.33e-5 s)."""
+    from rtns.simulation import choose_step, make_model
+
+    config = rtns.load_config(preset="prototype")
+    system = rtns.build_system(config)
+    model = make_model(config, system)
+    step = choose_step(config, system, model)
+    assert not step.capped and "(net)" in step.rule
+    assert step.dt == pytest.approx(config.numerics.output_interval_s / 19, rel=1e-12)  # 0.7 · 2/ω, aligned
+
