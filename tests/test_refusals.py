@@ -3,6 +3,8 @@ refusal (exit 2) naming the field or the file, a warning, or a correct run."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -73,6 +75,14 @@ def test_a_step_longer_than_the_output_interval_is_said_to_be_shortened():
     chain_free_fall = ["simulate", "--preset", "paper-prototype", "--dt", "1", "--force"]
     code, stderr, _ = run_cli(chain_free_fall)
     assert "longer than numerics.output_interval_s" in stderr
+
+
+def test_a_step_that_does_not_divide_the_output_interval_is_trimmed_without_a_warning():
+    config = rtns.load_config(preset="prototype", overrides=["numerics.dt_s=1.3e-5", "numerics.t_end_s=0.01"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", rtns.RunWarning)
+        summary = rtns.simulate(config).summary()
+    assert summary["dt_s"] == pytest.approx(1e-3 / 77, rel=1e-12)  # the interval in the fewest whole steps
 
 
 def test_an_overstretched_chain_is_a_layout_error_not_a_blow_up():

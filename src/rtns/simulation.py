@@ -252,7 +252,7 @@ def _screen(config: SystemConfig, system: System, model: Model, step: StepChoice
     if num.dt_s is not None:
         bound = stable_step(num.integrator, 1.0, step.rate_max)
         rule = stable_step(num.integrator, num.safety_factor, step.rate_max)
-        if step.dt < num.dt_s:
+        if num.dt_s > num.output_interval_s:  # a shorter step is only trimmed to divide the interval evenly
             warnings.warn(f"numerics.dt_s = {num.dt_s:g} s is longer than numerics.output_interval_s; the run steps "
                           f"at {step.dt:.3g} s", RunWarning, stacklevel=3)
         if step.dt > bound and not force:
