@@ -133,3 +133,20 @@ def test_unreadable_files(tmp_path):
     data = _three_runs(series={"A": "missing.csv"})
     with pytest.raises(CampaignError, match="time series file not found"):
         read_campaign(_write_json(tmp_path / "d.json", data))
+
+
+def test_campaign_files_are_read_as_the_configuration_is(tmp_path):
+    """UTF-8 with or without a byte-order mark; anything else one message naming the file (not a traceback)."""
+    bom = b"\xef\xbb\xbf"
+    (tmp_path / "c.json").write_bytes(bom + json.dumps(_three_runs()).encode())
+    assert read_campaign(tmp_path / "c.json").runs == ["A", "B", "C"]
+    (tmp_path / "run.csv").write_bytes(bom + b"t_s,x_m\n0,1\n1,2\n")
+    series = read_series(tmp_path / "run.csv")  # the mark is not part of the first header, t_s
+    assert series.t_s.tolist() == [0.0, 1.0] and series.values["x_m"].tolist() == [1.0, 2.0]
+    (tmp_path / "u.json").write_bytes(json.dumps(_three_runs()).encode("utf-16"))
+    with pytest.raises(CampaignError, match="u.json: not UTF-8 text"):
+        read_campaign(tmp_path / "u.json")
+    (tmp_path / "u.csv").write_bytes("t_s,x_m\n0,1\n1,2\n".encode("utf-16"))
+    with pytest.raises(CampaignError, match="u.csv: not UTF-8 text"):
+        read_series(tmp_path / "u.csv")
+

@@ -11,6 +11,7 @@ the runs, a CSV column without a known unit, time not increasing) raises :class:
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import tomllib
@@ -22,6 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from rtns.config.loading import ConfigError, format_validation_error
+from rtns.config.text import read_text
 from rtns.results.phases import PHASE_QUANTITIES
 
 # Factors a campaign may give, named (and in the units) of summary.json -> (label, unit)
@@ -296,7 +298,7 @@ def read_campaign(path: str | Path) -> Campaign:
 def _read_document(path: Path) -> Any:
     if not path.is_file():
         raise CampaignError(f"campaign file not found: {path}")
-    text = path.read_text()
+    text = read_text(path, CampaignError)
     try:
         if path.suffix.lower() == ".toml":
             return tomllib.loads(text)
@@ -333,9 +335,9 @@ def read_series(path: Path) -> Series:
     frame; lines starting with # are comments."""
     if not path.is_file():
         raise CampaignError(f"time series file not found: {path}")
-    with path.open(newline="") as handle:
-        rows = [(n, row) for n, row in enumerate(csv.reader(handle), start=1)
-                if row and not row[0].lstrip().startswith("#")]
+    text = read_text(path, CampaignError)
+    rows = [(n, row) for n, row in enumerate(csv.reader(io.StringIO(text, newline="")), start=1)
+            if row and not row[0].lstrip().startswith("#")]
     if not rows:
         raise CampaignError(f"{path}: empty time series")
     (_, header), data = rows[0], rows[1:]
