@@ -223,7 +223,7 @@ def _simulate(args) -> int:
         with staged_folder(args.out, OUTPUT_FILES) as stage:  # DIR keeps its older result until this ends
             result = simulate(config, progress=not args.quiet, force=args.force)
             written = [result.to_netcdf(stage / "result.nc"), result.write_summary(stage / "summary.json")]
-            if not args.no_plots or args.animate or args.report:
+            if _writes_figures(args):
                 from rtns.plots.figures import save_all
 
                 written += save_all(result, stage, animate=args.animate or args.report)
@@ -244,6 +244,11 @@ def _simulate(args) -> int:
     for path in written:
         print(f"  wrote {args.out / path.name}")
     return 0
+
+
+def _writes_figures(args) -> bool:
+    """Whether `rtns simulate` draws: unless --no-plots, and always for --animate or --report."""
+    return not args.no_plots or args.animate or args.report
 
 
 def _convergence(args) -> int:
@@ -369,7 +374,7 @@ def _load_libraries(args) -> None:
     from rtns.interrupts import signals_held
 
     modules = ["rtns.simulation"]
-    if args.command == "simulate" and not (args.no_plots and not args.animate and not args.report):
+    if args.command == "simulate" and _writes_figures(args):
         modules.append("rtns.plots.figures")
     with signals_held():
         for name in modules:
