@@ -59,6 +59,7 @@ def dispersion(config: SystemConfig, distributions: Iterable[dists.Distribution 
     return run_study(
         nominal, dispersion_cases(nominal, checked, n, seed), {d.path: d.spec for d in checked}, attrs, out,
         sampled=lambda case: case > 0, nominal_case=0, figures=figures if plots else None,
-        plot_files=(*DISPERSION_FILES, SPREAD_FILE), measured=measured, tests_source=str(tests) if tests is not None else None, workers=workers,
-        scheduler=scheduler, progress=progress, curve_interval_s=curve_interval_s,
+        plot_files=(*DISPERSION_FILES, SPREAD_FILE), measured=measured,
+        tests_source=str(tests) if tests is not None else None, workers=workers, scheduler=scheduler,
+        progress=progress, curve_interval_s=curve_interval_s,
     )
