@@ -61,6 +61,31 @@ def test_compare_takes_each_refinement_against_the_mesh_before_it():
     assert verdict[("segment/4 vs segment/2", "flight_time_s")] is True
 
 
+def test_common_step_runs_every_mesh_at_the_finest_meshs_step():
+    config = rtns.load_config(preset="prototype")
+    asked, ran = [], []
+
+    def step_of(c):  # a step proportional to the mesh, as the stable-step rule gives
+        asked.append(c.mesh.segment_length_m)
+        return 4e-4 * c.mesh.segment_length_m
+
+    class Run:
+        def __init__(self, c):
+            ran.append(c)
+
+        def summary(self):
+            return {"dt_s": ran[-1].numerics.dt_s, "flight_time_s": 1.0, "range_m": 30.0, "apex_m": 5.0,
+                    "first_bar_release_s": 0.2}
+
+    convergence_study(config, Run, refinements=2, step_of=step_of)
+    assert asked == [pytest.approx(config.mesh.segment_length_m / 4)]  # only the finest mesh sets it
+    common = 4e-4 * config.mesh.segment_length_m / 4
+    steps = sorted(c.numerics.dt_s for c in ran)
+    assert steps[0] == pytest.approx(common / 2)  # dt/2 halves the common step
+    assert steps[1:] == [pytest.approx(common)] * (len(ran) - 1)  # base, both halvings, launcher shifts
+    assert config.numerics.dt_s is None  # the caller's configuration is left as it was
+
+
 @pytest.mark.slow
 def test_reduced_prototype_first_bar_release_converges():
     """The pick-up of the first bar is the early event every refinement must agree on (MODEL_NOTES: payout
@@ -82,6 +107,16 @@ def test_cli_convergence_reports(capsys):
     out = capsys.readouterr().out
     assert "dt/2" in out and "segment/2" in out and "within tolerance" in out
     # no landing and no bar release within 0.05 s: missing in every run, so nothing to disagree on
+    assert code == 0
+
+
+def test_cli_convergence_at_a_common_step(capsys):
+    code = main(["convergence", "--preset", "prototype", "--common-step", "--refinements", "1",
+                 "--set", "numerics.t_end_s=0.02", "--set", "numerics.stop_at_landing=false"])
+    out = capsys.readouterr().out
+    steps = {line.split(":")[0]: line.split("dt ")[1].split(" s")[0] for line in out.splitlines()
+             if ", wall " in line}
+    assert steps["base"] == steps["segment/2"] == steps["launcher +1 mm x"] != steps["dt/2"]
     assert code == 0
 
 

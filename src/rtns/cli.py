@@ -82,6 +82,9 @@ def _parser() -> argparse.ArgumentParser:
     conv.add_argument("--time-tol", type=float, default=0.005, help="tolerance on times in s (default 5 ms)")
     conv.add_argument("--each-section", action="store_true",
                       help="also halve each section's segments on its own, each against the base")
+    conv.add_argument("--common-step", action="store_true",
+                      help="run every mesh at the finest mesh's step, so that the halvings measure the mesh "
+                      "alone (the step rule otherwise halves the step with the segments)")
     conv.add_argument("--force", action="store_true", help="run even runs estimated to take long")
     sub.add_parser("presets", help="list the shipped presets")
     comp = sub.add_parser("compare", help="compare a run with flight tests: comparison.json/.md/.csv, figures, "
@@ -253,7 +256,7 @@ def _writes_figures(args) -> bool:
 
 def _convergence(args) -> int:
     from rtns.analysis.convergence import convergence_study, report
-    from rtns.simulation import SimulationError, simulate
+    from rtns.simulation import SimulationError, assemble, simulate
 
     config = _config(args, args.set)
     try:
@@ -261,6 +264,7 @@ def _convergence(args) -> int:
             config, partial(simulate, force=args.force), args.rel_tol, args.time_tol,
             progress=lambda name: print(f"running {name} ...", flush=True),
             refinements=args.refinements, each_section=args.each_section,
+            step_of=(lambda c: assemble(c)[2].dt) if args.common_step else None,
         )
     except SimulationError as err:
         print(f"rtns: {err}", file=sys.stderr)

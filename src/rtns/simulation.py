@@ -276,15 +276,21 @@ def _screen(config: SystemConfig, system: System, model: Model, step: StepChoice
         warnings.warn(why, RunWarning, stacklevel=3)
 
 
+def assemble(config: SystemConfig) -> tuple[System, Model, StepChoice]:
+    """The assembled system (its draped state solved), its kernel model and the step a run of ``config``
+    takes: what :func:`simulate` integrates, without integrating it."""
+    with signals_held():  # statics evaluates the kernels' forces: numba compiles them on first use
+        system = build_system(config)
+    model = make_model(config, system)
+    return system, model, choose_step(config, system, model)
+
+
 def simulate(config: SystemConfig, *, progress: bool = False, force: bool = False) -> Result:
     """Simulate a validated configuration from t = 0 until landing (by default) or t_end.
 
     ``force`` runs what would otherwise be refused before integrating: a fixed step past the stability bound,
     a run estimated to take longer than RUN_LIMIT_S."""
-    with signals_held():  # statics evaluates the kernels' forces: numba compiles them on first use
-        system = build_system(config)
-    model = make_model(config, system)
-    step = choose_step(config, system, model)
+    system, model, step = assemble(config)
     _screen(config, system, model, step, force)
     num = config.numerics
     y = initial_state(system)

@@ -67,6 +67,17 @@ def section_halved(config: SystemConfig, index: int) -> SystemConfig:
                                     [f"sections.{index}.segment_length_m={length / 2!r}"]))
 
 
+def at_common_step(config: SystemConfig, step_of, refinements: int) -> SystemConfig:
+    """``config`` with its step fixed at the one its finest mesh takes (``step_of(config) -> dt``, halved
+    ``refinements`` times), so that every mesh of the series runs at one step and each halving measures the
+    mesh alone. Under the stable-step rule the step halves with the mesh and ω·dt of the finest modes stays
+    the same, which hides the part of the error that depends on it (docs/modelling-log.md, fourth session)."""
+    finest = config
+    for _ in range(refinements):
+        finest = halved(finest)
+    return validate(apply_overrides(config.model_dump(mode="json"), [f"numerics.dt_s={step_of(finest)!r}"]))
+
+
 def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3, refinements: int = 1,
              each_section: bool = False) -> dict[str, tuple[SystemConfig, str]]:
     """The refined and perturbed configurations, named, each with the name of the run it is compared with
@@ -106,9 +117,12 @@ def compare(base: dict[str, Any], runs: dict[str, dict[str, Any]], rel_tol=0.005
 
 
 def convergence_study(config: SystemConfig, simulate, rel_tol=0.005, time_tol_s=0.005, progress=None,
-                      refinements: int = 1, each_section: bool = False):
+                      refinements: int = 1, each_section: bool = False, step_of=None):
     """Run the base and every variant with ``simulate(config) -> Result``; returns (base summary, runs,
-    comparisons)."""
+    comparisons). With ``step_of`` (config → the step its run takes), every run but dt/2 takes the finest
+    mesh's step (:func:`at_common_step`)."""
+    if step_of is not None:
+        config = at_common_step(config, step_of, refinements)
     base = simulate(config).summary()
     runs, references = {}, {}
     named = variants(config, base["dt_s"], refinements=refinements, each_section=each_section)
