@@ -258,13 +258,17 @@ def _convergence(args) -> int:
     from rtns.analysis.convergence import convergence_study, report
     from rtns.simulation import SimulationError, assemble, simulate
 
+    def step_of(variant):
+        _, _, step = assemble(variant)
+        return step.dt
+
     config = _config(args, args.set)
     try:
         base, runs, comparisons = convergence_study(
             config, partial(simulate, force=args.force), args.rel_tol, args.time_tol,
             progress=lambda name: print(f"running {name} ...", flush=True),
             refinements=args.refinements, each_section=args.each_section,
-            step_of=(lambda c: assemble(c)[2].dt) if args.common_step else None,
+            step_of=step_of if args.common_step else None,
         )
     except SimulationError as err:
         print(f"rtns: {err}", file=sys.stderr)

@@ -49,6 +49,11 @@ class Comparison:
         return self.change is not None and abs(self.change) <= self.tolerance
 
 
+def _overridden(config: SystemConfig, items: list[str]) -> SystemConfig:
+    """``config`` with the dotted overrides ``items`` applied, validated again."""
+    return validate(apply_overrides(config.model_dump(mode="json"), items))
+
+
 def halved(config: SystemConfig) -> SystemConfig:
     """The configuration with every segment length halved (the mesh's and each section's own); the bars'
     grading keeps its number of halvings, so its finest segments halve too."""
@@ -56,15 +61,14 @@ def halved(config: SystemConfig) -> SystemConfig:
     for i, section in enumerate(config.sections or []):
         if section.segment_length_m is not None:
             items.append(f"sections.{i}.segment_length_m={section.segment_length_m / 2!r}")
-    return validate(apply_overrides(config.model_dump(mode="json"), items))
+    return _overridden(config, items)
 
 
 def section_halved(config: SystemConfig, index: int) -> SystemConfig:
     """The configuration with section ``index``'s segments alone halved (its own length, or the mesh's)."""
     section = config.sections[index]
     length = section.segment_length_m if section.segment_length_m is not None else config.mesh.segment_length_m
-    return validate(apply_overrides(config.model_dump(mode="json"),
-                                    [f"sections.{index}.segment_length_m={length / 2!r}"]))
+    return _overridden(config, [f"sections.{index}.segment_length_m={length / 2!r}"])
 
 
 def at_common_step(config: SystemConfig, step_of, refinements: int) -> SystemConfig:
@@ -75,15 +79,14 @@ def at_common_step(config: SystemConfig, step_of, refinements: int) -> SystemCon
     finest = config
     for _ in range(refinements):
         finest = halved(finest)
-    return validate(apply_overrides(config.model_dump(mode="json"), [f"numerics.dt_s={step_of(finest)!r}"]))
+    return _overridden(config, [f"numerics.dt_s={step_of(finest)!r}"])
 
 
 def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3, refinements: int = 1,
              each_section: bool = False) -> dict[str, tuple[SystemConfig, str]]:
     """The refined and perturbed configurations, named, each with the name of the run it is compared with
     ("base", or the mesh one halving coarser)."""
-    data = config.model_dump(mode="json")
-    out = {"dt/2": (validate(apply_overrides(data, [f"numerics.dt_s={base_dt / 2!r}"])), "base")}
+    out = {"dt/2": (_overridden(config, [f"numerics.dt_s={base_dt / 2!r}"]), "base")}
     mesh, reference = config, "base"
     for level in range(1, refinements + 1):
         mesh = halved(mesh)
@@ -97,7 +100,7 @@ def variants(config: SystemConfig, base_dt: float, shift_m: float = 1e-3, refine
     if rocket is not None:
         for axis, field in (("x", "centroid_x_m"), ("y", "centroid_y_m")):
             moved = [f"rocket.{field}={getattr(rocket, field) + shift_m!r}"]
-            out[f"launcher +{shift_m * 1e3:g} mm {axis}"] = (validate(apply_overrides(data, moved)), "base")
+            out[f"launcher +{shift_m * 1e3:g} mm {axis}"] = (_overridden(config, moved), "base")
     return out
 
 
