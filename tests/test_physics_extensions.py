@@ -24,7 +24,8 @@ from rtns.core import integrators, kinds
 from rtns.core.equations import N_LATCHES, N_POWER, P_AERO, P_DAMPING, P_ELASTIC, ROCKET_DOF, Mouth, element_forces
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
-from rtns.physics.tension import LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, maxwell_branch, stored_energy, tension
+from rtns.physics.tension import (LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, loss_factor, maxwell_branch,
+                                  relaxation_spectrum, stored_energy, tension)
 from rtns.simulation import initial_state, make_model
 from chains import lone_rocket, numerics, rocket
 
@@ -268,7 +269,7 @@ def test_memory_law_stored_energy_is_the_area_under_the_unloading_curve():
 
 
 def rocket_on_one_element(law: dict, *, zeta=0.0, f_ref=10.0, f_sys=10.0, strain_static=0.01, t_end=0.5,
-                          rocket_mass=10.0, length=1.0, density=0.1):
+                          rocket_mass=10.0, length=1.0, density=0.1, damping_band_hz=None):
     """A rocket, no gravity, towing one element from its tail to a fixing point straight behind: along the
     axis, so no moment; node 0 rides with the rocket, node 1 is fixed: an exact one-degree-of-freedom
     oscillator of mass M + ½ρL and stiffness EA/L. A constant thrust F = EA·ε_s from rest at zero strain is
@@ -282,7 +283,7 @@ def rocket_on_one_element(law: dict, *, zeta=0.0, f_ref=10.0, f_sys=10.0, strain
         thrust=dict(kind="constant", thrust_N=strain_static * ea, burn_time_s=10.0),
         environment=dict(gravity_mps2=0.0),
         sections=[section("line", length, density, ea, segment_length_m=length, tension_law=law,
-                          damping_ratio=zeta, damping_reference_frequency_hz=f_ref)],
+                          damping_ratio=zeta, damping_reference_frequency_hz=f_ref, damping_band_hz=damping_band_hz)],
         fixing_point=dict(x_m=-0.25 - length, y_m=1.0),
         numerics=dict(t_end_s=t_end, output_interval_s=1e-4, stop_at_landing=False),
     )
@@ -337,32 +338,88 @@ def test_maxwell_branch_loss_peaks_at_the_reference_frequency_with_the_damping_r
     assert np.all(tan_delta[[0, 1, 3, 4]] < tan_delta[2])
 
 
-def _sls_step_response(cfg, ea, times):
-    """Exact step response of the one-element oscillator with a Maxwell branch: states (x, v, T_b),
-    m ẍ = F − (EA/L)·x − T_b, dT_b/dt = k_b·ẋ − T_b/τ, from rest (the linear law, always taut here)."""
+@pytest.mark.parametrize("zeta", [0.01, 0.05, 0.1, 0.3])
+@pytest.mark.parametrize("band", [(5.0, 5000.0), (10.0, 100.0), (0.1, 1e5)])
+def test_prony_series_holds_the_damping_ratio_across_its_band(zeta, band):
+    k, tau = relaxation_spectrum(zeta, 75.0, band)
+    assert np.all(k >= 0) and k.size == math.ceil(2 * math.log10(band[1] / band[0])) + 2
+    inside = np.geomspace(*band, 200)
+    np.testing.assert_allclose(loss_factor(k, tau, inside) / 2, zeta, rtol=0.05)
+    # a decade beyond either end the loss has fallen away, as a finite series must
+    assert np.all(loss_factor(k, tau, [band[0] / 30, band[1] * 30]) / 2 < 0.6 * zeta)
+    # Kramers-Kronig: constant loss tan(πγ) = 2ζ comes with a modulus rising as f^(2γ) (Kjartansson 1979)
+    def storage(f):
+        wt = 2 * math.pi * f * tau
+        return 1 + (k * wt**2 / (1 + wt**2)).sum()
+
+    gamma = math.atan(2 * zeta) / math.pi
+    assert storage(band[1]) / storage(band[0]) == pytest.approx((band[1] / band[0]) ** (2 * gamma), rel=0.1)
+
+
+def test_relaxation_spectrum_without_a_band_is_the_single_peak():
+    k, tau = relaxation_spectrum(0.1, 75.0)
+    assert (k[0], tau[0]) == maxwell_branch(0.1, 75.0)
+    k, _ = relaxation_spectrum(0.0, 75.0, (5.0, 5000.0))
+    assert np.all(k == 0)  # no damping, no branch
+
+
+def _linear_modes(cfg, ea):
+    """State matrix of the one-element oscillator with its branches j (linear law, always taut): states
+    (x, v, T_1 … T_K), m ẍ = F − (EA/L)·x − Σ T_j, dT_j/dt = k_j·ẋ − T_j/τ_j; and the forcing vector."""
     system = rtns.build_system(cfg)
     m = cfg.rocket.mass_kg + system.node_mass[0]
-    kb, tau = float(system.branch_stiffness[0]), float(system.branch_time[0])
-    stiffness = ea / cfg.sections[0].length_m
-    a = np.array([[0, 1, 0], [-stiffness / m, 0, -1 / m], [0, kb, -1 / tau]])
-    forcing = np.array([0, cfg.thrust.thrust_N / m, 0])
+    kb, tau = system.branch_stiffness[0], system.branch_time[0]
+    size = 2 + kb.size
+    a = np.zeros((size, size))
+    a[0, 1] = 1.0
+    a[1, 0], a[1, 2:] = -ea / cfg.sections[0].length_m / m, -1.0 / m
+    a[2:, 1] = kb
+    a[2:, 2:] = np.diag(-1.0 / tau)
+    forcing = np.zeros(size)
+    forcing[1] = cfg.thrust.thrust_N / m
+    return a, forcing
+
+
+def _step_response(cfg, ea, times):
+    """Exact step response of the one-element oscillator from rest."""
+    a, forcing = _linear_modes(cfg, ea)
     particular = np.linalg.solve(a, -forcing)  # the static state
     return np.array([(scipy.linalg.expm(a * t) @ (-particular) + particular)[0] for t in times])
 
 
-def test_viscoelastic_branch_step_response_converges_at_first_order_to_the_exact_solution():
-    # the branch is advanced by backward Euler after each RK4 step (rtns.core.damping): first order in dt
-    cfg, ea = rocket_on_one_element({"kind": "linear"}, zeta=0.1, f_ref=10.0, f_sys=10.0, t_end=0.3)
+def _modal_damping_ratio(cfg, ea) -> float:
+    a, _ = _linear_modes(cfg, ea)
+    mode = max(np.linalg.eigvals(a), key=lambda s: s.imag)  # the oscillatory pair
+    return -mode.real / abs(mode)
+
+
+@pytest.mark.parametrize("f_sys", [10.0, 1000.0])
+def test_a_broadband_material_damps_a_mode_at_its_damping_ratio_wherever_it_lies_in_the_band(f_sys):
+    broadband, ea = rocket_on_one_element({"kind": "linear"}, zeta=0.05, f_sys=f_sys, rocket_mass=0.1,
+                                          damping_band_hz=[5.0, 5000.0])
+    assert _modal_damping_ratio(broadband, ea) == pytest.approx(0.05, rel=0.15)
+    # one Maxwell peak at 75 Hz (the shipped belts' spectrum) damps a mode a decade away far less
+    peak, ea = rocket_on_one_element({"kind": "linear"}, zeta=0.05, f_ref=75.0, f_sys=f_sys, rocket_mass=0.1)
+    assert _modal_damping_ratio(peak, ea) < 0.35 * 0.05
+
+
+@pytest.mark.parametrize("spectrum", [dict(f_ref=10.0), dict(damping_band_hz=[1.0, 100.0])], ids=["peak", "band"])
+def test_viscoelastic_branch_step_response_converges_at_first_order_to_the_exact_solution(spectrum):
+    # the branches are advanced by backward Euler after each RK4 step (rtns.core.damping): first order in dt
+    cfg, ea = rocket_on_one_element({"kind": "linear"}, zeta=0.1, f_sys=10.0, t_end=0.3, **spectrum)
     errors = []
     for dt in (1e-4, 5e-5):
         run = rtns.simulate(cfg.model_copy(update={"numerics": cfg.numerics.model_copy(update={"dt_s": dt})}))
         ds = run.dataset
         x = ds.rocket_x.values - ds.rocket_x.values[0]
-        exact = _sls_step_response(cfg, ea, ds.time.values)
+        exact = _step_response(cfg, ea, ds.time.values)
         errors.append(np.max(np.abs(x - exact)) / np.max(np.abs(exact)))
         e = energy_of(run)
         assert e["damping_dissipated_J"] > 0.0
-        assert abs(e["residual_J"]) < 2e-3 * (0.01 * ea) * 0.01  # first order: ~dt/τ of the branch's work
+        # the account closes to round-off with the energy the branches still hold counted as stored (left out,
+        # the residual is that energy: 0.2 % of the dissipation with one branch, 2.7 % with the band)
+        assert e["viscoelastic_stored_J"] > 0.0
+        assert abs(e["residual_J"]) < 1e-9 * e["damping_dissipated_J"]
     # an undamped oscillator would overshoot to 2ε_s; the branch damps it, and the error halves with dt
     assert errors[1] < 3e-3
     assert 1.7 < errors[0] / errors[1] < 2.3
@@ -682,7 +739,7 @@ def test_ground_contact_moment_on_the_rocket_is_r_cross_f_at_the_end_that_slides
 LAMBDA, HOLD, V0, SEG = 0.5, 50.0, 20.0, 0.25
 
 
-def payout_config(*, zeta=0.0, dt=None, law="linear"):
+def payout_config(*, zeta=0.0, dt=None, law="linear", damping_band_hz=None):
     """A 1000 kg rocket coasting at 20 m/s (no gravity, no thrust) pulls an 8 m rope (λ = 0.5 kg/m, 0.25 m
     segments, EA = 1e5 N) out of a container whose mouth is one segment behind the tail, so every node enters
     the line at the line's speed (no initial snatch); a 0.5 m anchor section goes on to the fixing point.
@@ -699,7 +756,7 @@ def payout_config(*, zeta=0.0, dt=None, law="linear"):
         environment=dict(gravity_mps2=0.0),
         mesh=dict(segment_length_m=SEG),
         sections=[section("rope", 8.0, LAMBDA, ea, tension_law={"kind": law}, damping_ratio=zeta,
-                          damping_reference_frequency_hz=200.0),
+                          damping_reference_frequency_hz=200.0, damping_band_hz=damping_band_hz),
                   section("anchor", 0.5, LAMBDA, ea, segment_length_m=0.5)],
         stowage=dict(sections=["rope"], mouth_x_m=mouth_x, mouth_y_m=1.0, holding_force_N=HOLD),
         fixing_point=dict(x_m=mouth_x - 0.5, y_m=1.0),
@@ -889,13 +946,15 @@ def test_lumping_puts_half_of_each_segment_on_either_end_and_bars_and_fitting_on
     assert system.node_mass.sum() == pytest.approx(total, rel=1e-12)
 
 
-def test_branch_update_conserves_momentum_and_only_dissipates():
-    """relax_branches on a free chain moving at random solves backward Euler's equations, T_b⁺ = a·(T_b +
-    k_b·h·dl/dt⁺) with dl/dt⁺ from the updated velocities and M·Δv = h·Σ ΔT·(±u); the forces are internal, so
-    Σ m·v is unchanged; the kinetic energy it removes is booked (and is ≥ 0 as backward Euler guarantees)."""
+@pytest.mark.parametrize("band", [None, [10.0, 1e4]], ids=["peak", "band"])
+def test_branch_update_conserves_momentum_and_only_dissipates(band):
+    """relax_branches on a free chain moving at random solves backward Euler's equations, T_j⁺ = a_j·(T_j +
+    k_j·h·dl/dt⁺) for each branch j, with dl/dt⁺ from the updated velocities and M·Δv = h·Σ ΔT·(±u), ΔT the
+    change of the branches' sum; the forces are internal, so Σ m·v is unchanged; the kinetic energy it
+    removes is booked (and is ≥ 0 as backward Euler guarantees)."""
     from rtns.core.damping import relax_branches
 
-    cfg = payout_config(zeta=0.1)
+    cfg = payout_config(zeta=0.1, damping_band_hz=band)
     system = rtns.build_system(cfg)
     model = make_model(cfg, system)
     n = system.n_nodes
@@ -907,7 +966,9 @@ def test_branch_update_conserves_momentum_and_only_dissipates():
     y[5:ndof:2] = x
     y[6:ndof:2] = rng.uniform(-0.01, 0.01, n - 1)
     y[ndof + 3:] = rng.normal(0.0, 5.0, 2 * n)
-    branch = rng.uniform(0.0, 500.0, n - 1)
+    parts = rng.uniform(0.0, 500.0, model.branch_stiffness.shape)
+    assert parts.shape[1] == (1 if band is None else 8)
+    branch = parts.sum(axis=1)
     energy = np.zeros(8)
     m = system.node_mass
     def momentum_and_kinetic_energy():
@@ -915,21 +976,22 @@ def test_branch_update_conserves_momentum_and_only_dissipates():
         return (m * vx).sum(), (m * vy).sum(), 0.5 * (m * (vx**2 + vy**2)).sum()
 
     before = momentum_and_kinetic_energy()
-    branch_before, v_before = branch.copy(), y[ndof + 3:].reshape(n, 2).copy()
+    branch_before, parts_before, v_before = branch.copy(), parts.copy(), y[ndof + 3:].reshape(n, 2).copy()
     h = 1e-4
-    relax_branches(model, y, kind, h, branch, energy, np.empty(n - 1), np.empty(n - 1), np.empty(n - 1),
+    relax_branches(model, y, kind, h, branch, parts, energy, np.empty(n - 1), np.empty(n - 1), np.empty(n - 1),
                    np.empty((n - 1, 2)))
     after = momentum_and_kinetic_energy()
     pos, vel = y[3:ndof].reshape(n, 2), y[ndof + 3:].reshape(n, 2)
     chord = np.diff(pos, axis=0)
     length = np.hypot(chord[:, 0], chord[:, 1])
     unit = chord / length[:, None]
-    loaded = (length > system.rest_length) & (model.branch_stiffness > 0)
+    loaded = (length > system.rest_length) & (model.branch_stiffness.sum(axis=1) > 0)
     assert 0 < loaded.sum() < n - 1  # both taut and slack elements
     ldot = np.einsum("ij,ij->i", unit, np.diff(vel, axis=0))
     a = 1.0 / (1.0 + h / model.branch_time)
-    expected = np.where(loaded, a * (branch_before + model.branch_stiffness * h * ldot), 0.0)
-    np.testing.assert_allclose(branch, expected, rtol=1e-9, atol=1e-9 * np.abs(branch_before).max())
+    expected = np.where(loaded[:, None], a * (parts_before + model.branch_stiffness * h * ldot[:, None]), 0.0)
+    np.testing.assert_allclose(parts, expected, rtol=1e-9, atol=1e-9 * np.abs(parts_before).max())
+    np.testing.assert_allclose(branch, parts.sum(axis=1), rtol=1e-12)
     pull = np.zeros((n, 2))
     increment = np.where(loaded, branch - branch_before, 0.0)[:, None] * unit
     pull[:-1] += increment

@@ -132,6 +132,9 @@ def make_model(config: SystemConfig, system: System) -> Model:
                     stow.slip_speed_mps) if stow else Mouth(0.0, 0.0, 0.0, 0.0, 1.0),
         viscoelastic=bool(np.any(system.branch_stiffness > 0)),
         sub_stepped=_sub_stepped(config, system),
+        joint_stiffness=system.joint_stiffness,
+        joint_damping=system.joint_damping,
+        bending=bool(np.any(system.joint_stiffness > 0) or np.any(system.joint_damping > 0)),
     )
 
 
@@ -161,7 +164,7 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
     num = config.numerics
     slow = ~model.sub_stepped
     rate = highest_rate(system, bridle_stiffness=model.bridle.stiffness, ground_omega2=model.ground.omega2,
-                        elements=slow)
+                        elements=slow, joints=~sub_stepped_joints(model))
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -187,10 +190,20 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
     return StepChoice(dt, sample_every, rate, rule, substeps, capped)
 
 
+def sub_stepped_joints(model: Model) -> np.ndarray:
+    """The bending joints that Verlet sub-steps: those between two sub-stepped elements
+    (rtns.core.equations.fast_accelerations)."""
+    joints = np.zeros(model.node_mass.size, dtype=bool)
+    joints[1:-1] = model.sub_stepped[:-1] & model.sub_stepped[1:]
+    return joints
+
+
 def _set_by(system: System, model: Model, elements: np.ndarray, bridle: bool = True) -> str:
     """' (section)': where the node with the fastest rate of the step rule sits."""
+    joints = sub_stepped_joints(model)
     node = fastest_node(system, bridle_stiffness=model.bridle.stiffness if bridle else 0.0,
-                        ground_omega2=model.ground.omega2 if bridle else 0.0, elements=elements)
+                        ground_omega2=model.ground.omega2 if bridle else 0.0, elements=elements,
+                        joints=~joints if bridle else joints)  # bridle: the slow forces
     return f" ({system.node_section[node]})" if node >= 0 else ""
 
 
@@ -225,7 +238,8 @@ def _what_sets_the_step(config: SystemConfig, system: System, model: Model, step
         if not step.capped:
             return f"{step.substeps} sub-steps a step: " + _node_and_elements(system, node, "sets the sub-step")
     else:
-        node = fastest_node(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped)
+        node = fastest_node(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped,
+                            ~sub_stepped_joints(model))
         if model.ground.omega2 > 0.5 * step.rate_max**2:
             return f"ground.contact_frequency_hz = {config.ground.contact_frequency_hz:g} sets the step"
     return _node_and_elements(system, node, "sets the step")
@@ -296,7 +310,8 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
     y = initial_state(system)
     kind = system.node_kind.copy()
     peak = np.zeros(system.n_nodes - 1)
-    branch = np.zeros(system.n_nodes - 1)
+    branch = np.zeros(system.n_nodes - 1)  # the sum of branch_parts, the viscoelastic force the kernels add
+    branch_parts = np.zeros_like(system.branch_stiffness)
     latches = np.zeros(N_LATCHES, dtype=np.int64)
     latches[RAIL_LATCH] = config.launch_rail is not None
     latches[MOUTH_LATCH] = config.stowage is not None
@@ -320,8 +335,8 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
 
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
-            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
-            tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
+            model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, branch_parts, latches, release_time,
+            energy, tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
         )
 
     with signals_held():  # compile or load the kernels before the clock starts; Ctrl-C waits for numba
@@ -366,7 +381,7 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
         stopped={integrators.LANDED: "landed", integrators.AT_REST: "at rest"}.get(code, "t_end"),
         track=dict(zip(integrators.TRACK_FIELDS, track.tolist())),
         release_time_s=release_time,
-        energy=energy_account(system, y0, y, peak, branch, energy, (model.bridle.length, model.bridle.stiffness)),
+        energy=energy_account(system, y0, y, peak, branch_parts, energy, (model.bridle.length, model.bridle.stiffness)),
         initial_acceleration_mps2=initial_acceleration,
     )
     return Result.from_run(config, system, info, t_out, y_out, tension_out)

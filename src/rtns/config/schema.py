@@ -27,6 +27,7 @@ Speed = Annotated[float, Field(ge=-1e4, le=1e4, description="m/s")]
 Length = Annotated[float, Field(ge=1e-6, le=1e5, description="m")]
 Coefficient = Annotated[float, Field(ge=0, le=1e3)]
 DampingRatio = Annotated[float, Field(ge=0, le=10)]
+Frequency = Annotated[float, Field(ge=1e-3, le=1e6, description="Hz")]
 Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
 
 
@@ -177,10 +178,30 @@ class Section(Strict):
         0.0, ge=0, le=0.5, description="material damping ratio ζ, the peak of the viscoelastic branch's loss"
     )
     damping_reference_frequency_hz: float = Field(75.0, gt=0, le=1e6, description="where that peak lies")
+    damping_band_hz: list[Frequency] | None = Field(
+        None, min_length=2, max_length=2, description="instead of one peak at damping_reference_frequency_hz (then unused): the damping ratio "
+        "held across this band (low, high), a Prony series of branches two a decade "
+        "(rtns.physics.tension.relaxation_spectrum)"
+    )
+    bending_stiffness_N_m2: float = Field(
+        0.0, ge=0, le=1e6, description="EI of the line: a rotational spring EI/l̄ at each joint inside the section"
+    )
+    bending_damping_N_m2_s: float = Field(
+        0.0, ge=0, le=1e4, description="c_b of the line's bending loss: a rotational dashpot c_b/l̄ at each joint "
+        "inside the section (rtns.physics.bending)"
+    )
     drag_width_m: float = Field(0.0, ge=0, le=100, description="characteristic width w for line drag")
     normal_drag_coefficient: Coefficient = Field(0.0, description="C_n on w per unit length")
     tangential_drag_coefficient: Coefficient = Field(0.0, description="C_t on w per unit length")
     supporting_bar_drag_area_m2: float = Field(0.0, ge=0, le=100, description="C_d·A of each supporting bar")
+
+    @model_validator(mode="after")
+    def _band_in_order(self):
+        if self.damping_band_hz is not None:
+            low, high = self.damping_band_hz
+            if not low < high:
+                raise ValueError(f"damping_band_hz: the low end ({low:g} Hz) must lie below the high end ({high:g} Hz)")
+        return self
 
     def segment_count(self, mesh_segment_length_m: float) -> int:
         """Equal segments in one unit: its own segment length, else the mesh's (before any grading at bars)."""
@@ -415,6 +436,13 @@ class SystemConfig(Strict):
                     f"launch_rail.length_m: {self.launch_rail.length_m} m is not shorter than the whole towed "
                     f"line ({reach:.3g} m): the rocket would never leave the rail"
                 )
+        hanging = [s.name for s in self.sections if s.bending_stiffness_N_m2 > 0 and s.name not in stowed]
+        if hanging:
+            raise ValueError(
+                f"sections ({', '.join(hanging)}): bending_stiffness_N_m2 > 0 on a section that hangs before launch; "
+                f"the draped-state solver does not bend the line yet, so its start would not be at rest: stow the "
+                f"section (stowage.sections) or set bending_stiffness_N_m2 = 0 (a bending dashpot is fine)"
+            )
         if self.stowage is not None:
             stowed = self.stowage.sections
             if stowed != names[: len(stowed)]:
@@ -463,8 +491,9 @@ class SystemConfig(Strict):
         if self.rocket is not None and (self.rocket.aerodynamics is not None or self.rocket.tow.kind != "rigid"):
             extras.append("rocket.aerodynamics or a bridle tow")
         for i, s in enumerate(self.sections or []):
-            if s.tension_law.kind == "memory" or s.damping_ratio > 0:
-                extras.append(f"sections.{i}: memory law or damping")
+            if s.tension_law.kind == "memory" or s.damping_ratio > 0 or s.bending_stiffness_N_m2 > 0 \
+                    or s.bending_damping_N_m2_s > 0:
+                extras.append(f"sections.{i}: memory law, damping or bending")
         for i, s in enumerate(self.chain.segments if self.chain else []):
             if s.tension_law.kind == "memory":
                 extras.append(f"chain.segments.{i}: memory law")

@@ -26,6 +26,7 @@ from numba import njit
 
 from rtns.core.kinds import ATTACHED, FREE, STOWED
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
+from rtns.physics.bending import joint_force
 from rtns.physics.ground import ground_force
 from rtns.physics.tension import tension
 from rtns.physics.thrust import thrust_at
@@ -64,8 +65,8 @@ Model = namedtuple(
         "axial_stiffness",  # (n-1,) N: EA
         "law_id",  # (n-1,) int
         "law_params",  # (n-1, k)
-        "branch_stiffness",  # (n-1,) N/m: k·EA/l0 of the viscoelastic branch (rtns.physics.tension)
-        "branch_time",  # (n-1,) s: its relaxation time τ
+        "branch_stiffness",  # (n-1, K) N/m: k_j·EA/l0 of the viscoelastic branches (rtns.physics.tension)
+        "branch_time",  # (n-1, K) s: their relaxation times τ_j
         "linear_density",  # (n-1,) kg/m, for the payout's λ·v²
         "entry_speed_fraction",  # (n,): a stowed node enters moving at this fraction of the line's speed
         "drag_normal_width",  # (n-1,) m: C_n·w
@@ -87,6 +88,9 @@ Model = namedtuple(
         "mouth",  # Mouth (tie_length: the line out of it at t = 0)
         "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
         "sub_stepped",  # (n-1,) bool: the element's elastic force is sub-stepped (rtns.core.integrators)
+        "joint_stiffness",  # (n,) N·m: EI/l̄ of the bending spring at node i, between elements i-1 and i
+        "joint_damping",  # (n,) N·m·s: c_b/l̄ of the bending dashpot there (rtns.physics.bending)
+        "bending",  # bool: any joint has either
     ],
 )
 
@@ -120,9 +124,36 @@ def tail_point(q, qd, l0):
     return q[1] - l0 * c, q[2] - l0 * s, qd[1] + l0 * s * qd[0], qd[2] - l0 * c * qd[0]
 
 
+@njit(cache=True, inline="always")
+def joint_bends(model, kind, i):
+    """Node i is a bending joint that acts: it has a spring or a dashpot, node i and i + 1 are free, node i − 1
+    is not stowed (the joint at the element leaving the container mouth does not bend: the mouth turns the
+    line)."""
+    if model.joint_stiffness[i] == 0.0 and model.joint_damping[i] == 0.0:
+        return False
+    return kind[i] == FREE and kind[i + 1] == FREE and kind[i - 1] != STOWED
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def add_joint_forces(model, pos, vel, kind, i, node_force):
+    """The bending joint at node i (rtns.physics.bending) added to node_force; returns its (spring, dashpot)
+    power."""
+    f0x, f0y, f2x, f2y, spring, dashpot, phidot = joint_force(
+        model.joint_stiffness[i], model.joint_damping[i], model.rest_length[i - 1], model.rest_length[i],
+        pos[i, 0] - pos[i - 1, 0], pos[i, 1] - pos[i - 1, 1], pos[i + 1, 0] - pos[i, 0], pos[i + 1, 1] - pos[i, 1],
+        vel[i, 0] - vel[i - 1, 0], vel[i, 1] - vel[i - 1, 1], vel[i + 1, 0] - vel[i, 0], vel[i + 1, 1] - vel[i, 1])
+    node_force[i - 1, 0] += f0x
+    node_force[i - 1, 1] += f0y
+    node_force[i + 1, 0] += f2x
+    node_force[i + 1, 1] += f2y
+    node_force[i, 0] -= f0x + f2x
+    node_force[i, 1] -= f0y + f2y
+    return spring * phidot, dashpot * phidot
+
+
 @njit(cache=True, fastmath=FAST_MATH)
 def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, element_tension, element_strain, power):
-    """Tension (the law plus its viscoelastic branch force ``branch``), payout and line drag of every element
+    """Tension (the law plus the sum of its viscoelastic branch forces ``branch``), payout and line drag of every element
     added to its nodes, then each node's weight, bar drag and ground contact (eqs. 40, 42)."""
     n = pos.shape[0]
     half_rho = 0.5 * model.air_density
@@ -182,6 +213,12 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             node_force[e + 1, 0] += 0.5 * fx
             node_force[e + 1, 1] += 0.5 * fy
             power[P_AERO] += fx * mvx + fy * mvy
+    if model.bending:
+        for i in range(1, n - 1):
+            if joint_bends(model, kind, i):
+                spring, dashpot = add_joint_forces(model, pos, vel, kind, i, node_force)
+                power[P_ELASTIC] += spring
+                power[P_DAMPING] -= dashpot
     for i in range(n):
         if kind[i] != FREE:
             continue
@@ -199,10 +236,11 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def fast_accelerations(model, y, kind, peak, out):
+def fast_accelerations(model, y, kind, peak, out, joint_force_work):
     """The accelerations of the free nodes from the elastic forces of the sub-stepped elements alone (their
-    law on the element's strain; not the one leaving the container mouth), into out[ndof:]; zero elsewhere.
-    Returns those forces' power on their elements, Σ T·dl/dt (W)."""
+    law on the element's strain; not the one leaving the container mouth) and from the bending joints
+    between two of them, into out[ndof:]; zero elsewhere. Returns those forces' power on their elements,
+    Σ T·dl/dt (W), bending's included. ``joint_force_work`` is an (n, 2) work array."""
     ndof = y.size // 2
     for k in range(ndof, y.size):
         out[k] = 0.0
@@ -228,6 +266,17 @@ def fast_accelerations(model, y, kind, peak, out):
         if kind[e + 1] == FREE:
             out[ndof + b] -= fx / model.node_mass[e + 1]
             out[ndof + b + 1] -= fy / model.node_mass[e + 1]
+    if model.bending:
+        pos, vel = y[ROCKET_DOF:ndof].reshape(n, 2), y[ndof + ROCKET_DOF:].reshape(n, 2)
+        joint_force_work[:, :] = 0.0
+        for i in range(1, n - 1):
+            if model.sub_stepped[i - 1] and model.sub_stepped[i] and joint_bends(model, kind, i):
+                spring, dashpot = add_joint_forces(model, pos, vel, kind, i, joint_force_work)
+                power += spring + dashpot
+        for i in range(n):
+            if kind[i] == FREE:
+                out[ndof + ROCKET_DOF + 2 * i] += joint_force_work[i, 0] / model.node_mass[i]
+                out[ndof + ROCKET_DOF + 2 * i + 1] += joint_force_work[i, 1] / model.node_mass[i]
     return power
 
 

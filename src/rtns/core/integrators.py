@@ -230,7 +230,7 @@ def _break_away(model, t, kind, tension, latches, track):
 
 # work arrays of one step, allocated once per call of `advance`
 Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
-                           "stage", "diag", "upper", "rhs", "unit"])
+                           "stage", "diag", "upper", "rhs", "unit", "joint_force"])
 
 
 @njit(cache=True)
@@ -238,7 +238,7 @@ def new_work(n, size):
     m = max(n - 1, 0)
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)))
+                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((n, 2)))
 
 
 @njit(cache=True)
@@ -299,7 +299,7 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
     by the trapezoidal rule between the states at the step's ends (`advance` closes each step with the power
     of the next step's first evaluation)."""
     ndof = y.size // 2
-    fast_accelerations(model, y, kind, peak, w.k2)
+    fast_accelerations(model, y, kind, peak, w.k2, w.joint_force)
     for j in range(ndof, y.size):
         y[j] += 0.5 * dt * (w.k1[j] - w.k2[j])
     h = dt / substeps
@@ -308,7 +308,7 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
             y[j] += 0.5 * h * w.k2[j]
         for j in range(ndof):  # nodes the kernel holds have no velocity and no acceleration: they stay
             y[j] += h * y[ndof + j]
-        fast_accelerations(model, y, kind, peak, w.k2)
+        fast_accelerations(model, y, kind, peak, w.k2, w.joint_force)
         for j in range(ndof, y.size):
             y[j] += 0.5 * h * w.k2[j]
     evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
@@ -336,7 +336,7 @@ def _step_rules(model, t, y, kind, peak, latches, w, settings, release_time, ene
 
 @njit(cache=True)
 def advance(
-    model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, latches, release_time, energy,
+    model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, branch_parts, latches, release_time, energy,
     tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status,
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
@@ -390,7 +390,7 @@ def advance(
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
-            relax_branches(model, y, kind, dt, branch, energy, w.diag, w.upper, w.rhs, w.unit)
+            relax_branches(model, y, kind, dt, branch, branch_parts, energy, w.diag, w.upper, w.rhs, w.unit)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     if integrator == VERLET and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)

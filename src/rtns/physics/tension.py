@@ -34,11 +34,24 @@ tan δ = k/(2√(1 + k)); :func:`maxwell_branch` places that peak, as a damping 
 a Kelvin–Voigt dashpot (T_d = β·EA·dε/dt), whose stress answers a velocity jump with an unbounded spike
 and whose damping grows without limit with frequency, the branch stiffens by at most k·EA at high frequency:
 a bar's snatch stays a finite, mesh-independent pulse (docs/modelling-log.md, 2026-12-15).
+
+One branch's loss spans about a decade: ten times above its peak ζ has fallen to a fifth. Polymers (the
+nylon webbing) lose about the same fraction per cycle over many decades instead. :func:`relaxation_spectrum`
+gives such a material a Prony series, branches j in parallel (each as above, k_j·EA with τ_j, two a decade),
+whose loss factor
+
+    tan δ(ω) = Σ k_j·ωτ_j/(1 + ω²τ_j²) / (1 + Σ k_j·ω²τ_j²/(1 + ω²τ_j²))
+
+is 2ζ across a frequency band. Constant loss cannot come without dispersion (Kramers–Kronig): the modulus
+then rises across the band, by about the factor (f_high/f_low)^(4ζ/π) (ζ = 0.05 over three decades: 1.5).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import scipy.optimize
 from numba import njit
 
 LINEAR = 0
@@ -70,6 +83,45 @@ def maxwell_branch(damping_ratio: float, reference_frequency_hz: float) -> tuple
     q = 4.0 * damping_ratio
     k = 0.5 * (q * q + np.sqrt(q**4 + 4.0 * q * q))
     return float(k), float(1.0 / (2.0 * np.pi * reference_frequency_hz * np.sqrt(1.0 + k)))
+
+
+BRANCHES_PER_DECADE = 2  # the fitted loss factor then stays within 5 % of the target inside the band
+
+
+def relaxation_spectrum(damping_ratio: float, reference_frequency_hz: float,
+                        band_hz: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(k_j, τ_j) of the material's viscoelastic branches: without a band, the one :func:`maxwell_branch` whose
+    loss peaks at the reference frequency; with ``band_hz``, a Prony series whose damping ratio tan δ/2 is
+    ``damping_ratio`` from band_hz[0] to band_hz[1]: relaxation frequencies 1/(2πτ_j) spaced evenly in log
+    from half a spacing below the band to half a spacing above it, k_j ≥ 0 by non-negative least squares on the linear condition
+    Σ k_j·(g_j − 2ζ·h_j) = 2ζ (g_j, h_j the loss and storage terms of the formula above) at 40 frequencies a
+    decade across the band, each weighted by 1/E' from the fit before (so that the error in tan δ, not in the
+    loss modulus, is what is least)."""
+    if damping_ratio <= 0.0:
+        return np.zeros(1), np.ones(1)
+    if band_hz is None:
+        k, tau = maxwell_branch(damping_ratio, reference_frequency_hz)
+        return np.array([k]), np.array([tau])
+    low, high = band_hz
+    decades = math.log10(high / low)
+    count = math.ceil(decades * BRANCHES_PER_DECADE) + 2
+    beyond = 10.0 ** (0.5 / BRANCHES_PER_DECADE)  # half a spacing past either end, so the edges keep their loss
+    tau = 1.0 / (2.0 * np.pi * np.geomspace(low / beyond, high * beyond, count))
+    omega = 2.0 * np.pi * np.geomspace(low, high, max(40, math.ceil(40 * decades)))[:, None]
+    wt = omega * tau
+    loss, storage = wt / (1.0 + wt * wt), wt * wt / (1.0 + wt * wt)
+    rows, target = loss - 2.0 * damping_ratio * storage, np.full(omega.shape[0], 2.0 * damping_ratio)
+    modulus = np.ones(omega.shape[0])
+    for _ in range(4):  # the residual is E'' − 2ζE'; weighted by 1/E' it is E'·(tan δ − 2ζ)/E', the relative one
+        k, _ = scipy.optimize.nnls(rows / modulus[:, None], target / modulus)
+        modulus = 1.0 + storage @ k
+    return k, tau
+
+
+def loss_factor(k: np.ndarray, tau: np.ndarray, frequency_hz) -> np.ndarray:
+    """tan δ of the branches (k_j, τ_j) in parallel with a unit spring, at each frequency."""
+    wt = 2.0 * np.pi * np.asarray(frequency_hz, float)[..., None] * np.asarray(tau)
+    return (wt / (1.0 + wt * wt)) @ k / (1.0 + (wt * wt / (1.0 + wt * wt)) @ k)
 
 
 @njit(cache=True, inline="always")

@@ -19,6 +19,7 @@ import numpy as np
 
 from rtns.core.equations import P_AERO, P_DAMPING, P_ELASTIC, P_GROUND, P_PAYOUT, P_THRUST, ROCKET_DOF
 from rtns.core.integrators import INJECTED, INJECTED_ELASTIC
+from rtns.physics import bending
 from rtns.physics.tension import stored_energy
 
 
@@ -30,7 +31,8 @@ def _split(system, y):
 
 
 def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
-    """Kinetic, gravitational and stored elastic energy (J) of a state."""
+    """Kinetic, gravitational and stored elastic energy (J) of a state (the elements', the bridle's and the
+    bending joints')."""
     rq, rv, pos, vel = _split(system, y)
     g = system.gravity
     kinetic = 0.5 * float(np.sum(system.node_mass * np.sum(vel**2, axis=1)))
@@ -50,19 +52,22 @@ def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
         np.sum(stored_energy(system.law_id, system.law_params, system.axial_stiffness, system.rest_length, strain,
                              peak))
     )
+    if system.n_nodes > 2:
+        elastic += bending.stored_energy(system.joint_stiffness, system.rest_length, pos)
     return {"kinetic_J": kinetic, "potential_J": potential, "elastic_J": elastic + elastic_bridle}
 
 
-def _branch_energy(system, branch) -> float:
+def _branch_energy(system, branch_parts) -> float:
     loaded = system.branch_stiffness > 0
-    return float(np.sum(branch[loaded] ** 2 / (2.0 * system.branch_stiffness[loaded])))
+    return float(np.sum(branch_parts[loaded] ** 2 / (2.0 * system.branch_stiffness[loaded])))
 
 
-def energy_account(system, y_start, y_end, peak, branch, integrated, bridle=(0.0, 0.0)):
+def energy_account(system, y_start, y_end, peak, branch_parts, integrated, bridle=(0.0, 0.0)):
     """Energy account between two states from the kernel's `energy` array (rtns.core.integrators): the
     integrated power terms, then the energy given to paid-out nodes (kinetic + potential) and to their
     elements (elastic) as they entered. The viscoelastic branches (rtns.core.damping) start relaxed; what
-    they hold at the end, Σ T_b²/2k_b, is stored, not dissipated."""
+    they hold at the end, Σ T_j²/2k_j over each element's branches ``branch_parts``, is stored, not dissipated
+    (``viscoelastic_stored_J``)."""
     injected, injected_elastic = float(integrated[INJECTED]), float(integrated[INJECTED_ELASTIC])
     start = mechanical_energy(system, y_start, np.zeros_like(peak), bridle)
     end = mechanical_energy(system, y_end, peak, bridle)
@@ -72,8 +77,9 @@ def energy_account(system, y_start, y_end, peak, branch, integrated, bridle=(0.0
         "kinetic_change_J": delta["kinetic_J"],
         "potential_change_J": delta["potential_J"],
         "elastic_change_J": delta["elastic_J"],
+        "viscoelastic_stored_J": _branch_energy(system, branch_parts),
         "hysteresis_dissipated_J": float(integrated[P_ELASTIC]) + injected_elastic - delta["elastic_J"],
-        "damping_dissipated_J": 0.0 - float(integrated[P_DAMPING]) - _branch_energy(system, branch),
+        "damping_dissipated_J": 0.0 - float(integrated[P_DAMPING]) - _branch_energy(system, branch_parts),
         "aerodynamic_dissipated_J": 0.0 - float(integrated[P_AERO]),
         "ground_dissipated_J": 0.0 - float(integrated[P_GROUND]),
         "payout_dissipated_J": 0.0 - float(integrated[P_PAYOUT]) - injected - injected_elastic,

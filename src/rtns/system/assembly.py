@@ -57,8 +57,10 @@ class System:
     node_is_bar: np.ndarray
     rest_length: np.ndarray
     axial_stiffness: np.ndarray
-    branch_stiffness: np.ndarray  # k_b of the viscoelastic (Maxwell) branch, N/m; 0: none
-    branch_time: np.ndarray  # its relaxation time τ (s)
+    branch_stiffness: np.ndarray  # (n-1, K) k_b of each viscoelastic (Maxwell) branch, N/m; 0: none
+    branch_time: np.ndarray  # (n-1, K) its relaxation time τ (s)
+    joint_stiffness: np.ndarray  # (n,) EI/l̄ of the bending spring at node i, between elements i-1 and i (N·m)
+    joint_damping: np.ndarray  # (n,) c_b/l̄ of the bending dashpot there (N·m·s); 0 at the section's ends
     linear_density: np.ndarray
     drag_normal_width: np.ndarray  # C_n·w (m)
     drag_tangential_width: np.ndarray  # C_t·w (m)
@@ -108,7 +110,7 @@ def build_system(config: SystemConfig) -> System:
         residual = iterations = None
     fields = {k: parts[k] for k in (
         "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "branch_stiffness", "branch_time",
-        "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "node_bar_mass", "law_id",
+        "joint_stiffness", "joint_damping", "linear_density", "drag_normal_width", "drag_tangential_width", "node_drag_area", "node_bar_mass", "law_id",
         "law_params", "tow_elements", "retaining_elements", "mouth_tie_length",
     )}
     return System(
@@ -266,22 +268,45 @@ def _law_rows(laws) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ids, dtype=np.int64), np.vstack(rows)
 
 
+def _branch_rows(sections) -> tuple[np.ndarray, np.ndarray]:
+    """(k, τ) of each section's viscoelastic branches (rtns.physics.tension.relaxation_spectrum), one row per
+    section, as many columns as the most any section has; the missing ones carry k = 0 (no force)."""
+    spectra = [tension.relaxation_spectrum(s.damping_ratio, s.damping_reference_frequency_hz, s.damping_band_hz)
+               for s in sections]
+    width = max(k.size for k, _ in spectra)
+    ratio, relaxation = np.zeros((len(spectra), width)), np.ones((len(spectra), width))
+    for row, (k, tau) in enumerate(spectra):
+        ratio[row, :k.size], relaxation[row, :k.size] = k, tau
+    return ratio, relaxation
+
+
+def _joints(sections, elem_sec: np.ndarray, rest_length: np.ndarray) -> dict:
+    """Bending spring EI/l̄ and dashpot c_b/l̄ at each node between two elements of one section (l̄ their mean
+    rest length); none at a section's ends, where the line changes (a bar, a shackle)."""
+    n = elem_sec.size + 1
+    stiffness, damping = np.zeros(n), np.zeros(n)
+    inner = np.flatnonzero(elem_sec[:-1] == elem_sec[1:]) + 1  # node i between elements i-1 and i
+    mean_length = 0.5 * (rest_length[inner - 1] + rest_length[inner])
+    stiffness[inner] = np.array([sections[k].bending_stiffness_N_m2 for k in elem_sec[inner]]) / mean_length
+    damping[inner] = np.array([sections[k].bending_damping_N_m2_s for k in elem_sec[inner]]) / mean_length
+    return dict(joint_stiffness=stiffness, joint_damping=damping)
+
+
 def _element_properties(sections, elem_sec: np.ndarray, rest_length: np.ndarray) -> dict:
     """Per-element arrays from each element's section."""
     def per_element(values):
         return np.asarray(values, float)[elem_sec]
 
     law_id, law_params = _law_rows([sections[k].tension_law for k in elem_sec])
-    ratio, relaxation = zip(*(
-        tension.maxwell_branch(s.damping_ratio, s.damping_reference_frequency_hz) for s in sections
-    ))
+    ratio, relaxation = _branch_rows(sections)
     axial_stiffness = per_element([s.axial_stiffness_N for s in sections])
     return dict(
         axial_stiffness=axial_stiffness,
         law_id=law_id,
         law_params=law_params,
-        branch_stiffness=per_element(ratio) * axial_stiffness / rest_length,
-        branch_time=per_element(relaxation),
+        branch_stiffness=ratio[elem_sec] * (axial_stiffness / rest_length)[:, None],
+        branch_time=relaxation[elem_sec],
+        **_joints(sections, elem_sec, rest_length),
         linear_density=per_element([s.linear_density_kg_per_m for s in sections]),
         drag_normal_width=per_element([s.normal_drag_coefficient * s.drag_width_m for s in sections]),
         drag_tangential_width=per_element([s.tangential_drag_coefficient * s.drag_width_m for s in sections]),
@@ -489,8 +514,10 @@ def _chain_parts(config: SystemConfig) -> dict:
         axial_stiffness=np.array([s.ea_N for s in chain.segments]),
         law_id=law_id,
         law_params=law_params,
-        branch_stiffness=zeros,
-        branch_time=zeros,
+        branch_stiffness=np.zeros((n - 1, 1)),
+        branch_time=np.ones((n - 1, 1)),
+        joint_stiffness=np.zeros(n),
+        joint_damping=np.zeros(n),
         linear_density=zeros,
         drag_normal_width=zeros,
         drag_tangential_width=zeros,
