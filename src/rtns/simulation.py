@@ -134,7 +134,8 @@ def make_model(config: SystemConfig, system: System) -> Model:
         sub_stepped=_sub_stepped(config, system),
         joint_stiffness=system.joint_stiffness,
         joint_damping=system.joint_damping,
-        bending=bool(np.any(system.joint_stiffness > 0) or np.any(system.joint_damping > 0)),
+        bending_springs=bool(np.any(system.joint_stiffness > 0)),
+        bending_dashpots=bool(np.any(system.joint_damping > 0)),
     )
 
 

@@ -188,7 +188,7 @@ class Section(Strict):
     )
     bending_damping_N_m2_s: float = Field(
         0.0, ge=0, le=1e4, description="c_b of the line's bending loss: a rotational dashpot c_b/l̄ at each joint "
-        "inside the section (rtns.physics.bending)"
+        "inside the section (rtns.physics.bending; integrated implicitly, rtns.core.damping.relax_joints)"
     )
     drag_width_m: float = Field(0.0, ge=0, le=100, description="characteristic width w for line drag")
     normal_drag_coefficient: Coefficient = Field(0.0, description="C_n on w per unit length")

@@ -1,4 +1,5 @@
-"""Material damping: the viscoelastic (Maxwell) branches of the elements, updated implicitly after each step.
+"""Material damping, updated implicitly after each step: the viscoelastic (Maxwell) branches of the elements
+and the bending dashpots of the joints.
 
 Each taut element carries branches j (rtns.physics.tension: one, or a Prony series), each a spring
 k_j = k·EA/l0 in series with a dashpot, whose forces obey dT_j/dt = k_j·dl/dt − T_j/τ_j; the kernels add
@@ -23,6 +24,19 @@ tow point the branch's change reaches the rocket one step late, through the next
 element's branches carry nothing and are reset; the payout element has none. The kinetic energy that the
 update changes is booked as damping work in the energy account, which subtracts the energy the branches
 still hold (Σ T_j²/2k_j) at the end.
+
+The bending dashpots (rtns.physics.bending) follow, by backward Euler too: joint i's moment μ_i = c_i·φ̇_i⁺
+with φ̇_i = g_i·v (g_i = ∂φ_i/∂x, on nodes i − 1, i, i + 1) and M v⁺ = M v − h·Σ_i g_i·μ_i, so that
+
+    μ_i/(c_i·h) + Σ_k (g_i·M⁻¹·g_k)·μ_k = g_i·v/h,
+
+symmetric positive definite and pentadiagonal (joints i and k share a node for |i − k| ≤ 2): one banded
+elimination without pivoting, O(n). Their zig-zag decays at 16·c_b/(μ·l⁴), which an explicit step would
+have to resolve (a mesh twice as fine, a step sixteen times shorter); backward Euler damps it at any step.
+A dashpot acts where its three nodes move freely (where bending acts, rtns.core.equations.joint_bends, less
+the joint next to a node held or attached to the rocket, whose reaction this update could not pass on), so it
+conserves momentum and angular momentum (Σ g = 0, and φ does not change under a rotation) and only
+dissipates: M + h·C is positive definite, so the kinetic energy it removes is positive.
 """
 
 from __future__ import annotations
@@ -30,8 +44,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rtns.core.equations import FAST_MATH, P_DAMPING, ROCKET_DOF, leaves_mouth
+from rtns.core.equations import FAST_MATH, P_DAMPING, ROCKET_DOF, joint_bends, leaves_mouth
 from rtns.core.kinds import FREE
+from rtns.physics.bending import joint_gradient
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -137,3 +152,95 @@ def _thomas(diag, upper, rhs):
     rhs[n - 1] /= diag[n - 1]
     for i in range(n - 2, -1, -1):
         rhs[i] = (rhs[i] - upper[i] * rhs[i + 1]) / diag[i]
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def relax_joints(model, y, kind, h, energy, rows, gradient, change):
+    """Backward-Euler step of length h of the bending dashpots with the node velocities of y, in place.
+
+    Work arrays: ``rows`` (n, 4), row i of the joints' system (its diagonal, its couplings to joints i + 1 and
+    i + 2, its right-hand side, which the solve turns into μ_i); ``gradient`` (n, 4), g_i at nodes i − 1 and
+    i + 1 (node i's is minus their sum; zero for a joint that does not act); ``change`` (n, 2), the nodes'
+    velocity changes."""
+    n = model.node_mass.size
+    ndof = y.size // 2
+    pos = y[ROCKET_DOF:ndof].reshape(n, 2)
+    vel = y[ndof + ROCKET_DOF:].reshape(n, 2)
+    rows[:, :] = 0.0
+    rows[:, 0] = 1.0  # a joint that does not act: μ = 0
+    gradient[:, :] = 0.0
+    for i in range(1, n - 1):
+        if model.joint_damping[i] > 0.0 and joint_bends(kind, i) and kind[i - 1] == FREE:
+            gradient[i, 0], gradient[i, 1], gradient[i, 2], gradient[i, 3] = joint_gradient(
+                model.rest_length[i - 1], model.rest_length[i], pos[i, 0] - pos[i - 1, 0],
+                pos[i, 1] - pos[i - 1, 1], pos[i + 1, 0] - pos[i, 0], pos[i + 1, 1] - pos[i, 1])
+    acting = False
+    for i in range(1, n - 1):
+        g0x, g0y, g2x, g2y = gradient[i, 0], gradient[i, 1], gradient[i, 2], gradient[i, 3]
+        if g0x == 0.0 and g0y == 0.0 and g2x == 0.0 and g2y == 0.0:
+            continue
+        acting = True
+        g1x, g1y = -g0x - g2x, -g0y - g2y
+        w0, w1, w2 = _mobility(model, kind, i - 1), _mobility(model, kind, i), _mobility(model, kind, i + 1)
+        rows[i, 0] = (g0x * g0x + g0y * g0y) * w0 + (g1x * g1x + g1y * g1y) * w1 + (g2x * g2x + g2y * g2y) * w2 \
+            + 1.0 / (model.joint_damping[i] * h)
+        rows[i, 3] = (g0x * vel[i - 1, 0] + g0y * vel[i - 1, 1] + g1x * vel[i, 0] + g1y * vel[i, 1]
+                      + g2x * vel[i + 1, 0] + g2y * vel[i + 1, 1]) / h
+        if i + 1 < n - 1:  # joint i + 1 shares nodes i (its first) and i + 1 (its middle)
+            n0x, n0y, n2x, n2y = gradient[i + 1, 0], gradient[i + 1, 1], gradient[i + 1, 2], gradient[i + 1, 3]
+            rows[i, 1] = (g1x * n0x + g1y * n0y) * w1 - (g2x * (n0x + n2x) + g2y * (n0y + n2y)) * w2
+        if i + 2 < n - 1:  # joint i + 2 shares node i + 1 (its first)
+            rows[i, 2] = (g2x * gradient[i + 2, 0] + g2y * gradient[i + 2, 1]) * w2
+    if not acting:
+        return
+    _pentadiagonal(rows)
+    change[:, :] = 0.0
+    for i in range(1, n - 1):
+        moment = rows[i, 3]
+        if moment == 0.0:
+            continue
+        g0x, g0y, g2x, g2y = gradient[i, 0], gradient[i, 1], gradient[i, 2], gradient[i, 3]
+        change[i - 1, 0] -= h * moment * g0x
+        change[i - 1, 1] -= h * moment * g0y
+        change[i, 0] += h * moment * (g0x + g2x)
+        change[i, 1] += h * moment * (g0y + g2y)
+        change[i + 1, 0] -= h * moment * g2x
+        change[i + 1, 1] -= h * moment * g2y
+    kinetic = 0.0
+    for i in range(n):
+        w = _mobility(model, kind, i)
+        if w == 0.0:
+            continue
+        dvx, dvy = change[i, 0] * w, change[i, 1] * w
+        m = model.node_mass[i]
+        kinetic += m * (vel[i, 0] * dvx + vel[i, 1] * dvy) + 0.5 * m * (dvx * dvx + dvy * dvy)
+        vel[i, 0] += dvx
+        vel[i, 1] += dvy
+    energy[P_DAMPING] += kinetic
+
+
+@njit(cache=True, inline="always")
+def _mobility(model, kind, i):
+    """1/m of a node that moves freely, else 0."""
+    return 1.0 / model.node_mass[i] if kind[i] == FREE else 0.0
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def _pentadiagonal(rows):
+    """Solve the symmetric pentadiagonal system in ``rows`` (n, 4): row i has rows[i, 0] at column i,
+    rows[i, 1] at i ± 1 and rows[i, 2] at i ± 2 (of the rows before it) and the right-hand side rows[i, 3],
+    which the solution replaces; the rest is overwritten. No pivoting: the system is positive definite."""
+    n = rows.shape[0]
+    for k in range(n - 1):
+        d, e, f = rows[k, 0], rows[k, 1], rows[k, 2]
+        rows[k + 1, 0] -= e * e / d
+        rows[k + 1, 3] -= e / d * rows[k, 3]
+        if k + 2 < n:
+            rows[k + 1, 1] -= e * f / d
+            rows[k + 2, 0] -= f * f / d
+            rows[k + 2, 3] -= f / d * rows[k, 3]
+    rows[n - 1, 3] /= rows[n - 1, 0]
+    if n > 1:
+        rows[n - 2, 3] = (rows[n - 2, 3] - rows[n - 2, 1] * rows[n - 1, 3]) / rows[n - 2, 0]
+    for k in range(n - 3, -1, -1):
+        rows[k, 3] = (rows[k, 3] - rows[k, 1] * rows[k + 1, 3] - rows[k, 2] * rows[k + 2, 3]) / rows[k, 0]

@@ -90,7 +90,8 @@ Model = namedtuple(
         "sub_stepped",  # (n-1,) bool: the element's elastic force is sub-stepped (rtns.core.integrators)
         "joint_stiffness",  # (n,) N·m: EI/l̄ of the bending spring at node i, between elements i-1 and i
         "joint_damping",  # (n,) N·m·s: c_b/l̄ of the bending dashpot there (rtns.physics.bending)
-        "bending",  # bool: any joint has either
+        "bending_springs",  # bool: any joint has a spring (explicit, in the kernels' forces)
+        "bending_dashpots",  # bool: any joint has a dashpot (implicit, rtns.core.damping.relax_joints)
     ],
 )
 
@@ -125,30 +126,27 @@ def tail_point(q, qd, l0):
 
 
 @njit(cache=True, inline="always")
-def joint_bends(model, kind, i):
-    """Node i is a bending joint that acts: it has a spring or a dashpot, node i and i + 1 are free, node i − 1
-    is not stowed (the joint at the element leaving the container mouth does not bend: the mouth turns the
-    line)."""
-    if model.joint_stiffness[i] == 0.0 and model.joint_damping[i] == 0.0:
-        return False
+def joint_bends(kind, i):
+    """The bending joint at node i acts: node i and i + 1 are free, node i − 1 is not stowed (the joint at the
+    element leaving the container mouth does not bend: the mouth turns the line)."""
     return kind[i] == FREE and kind[i + 1] == FREE and kind[i - 1] != STOWED
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def add_joint_forces(model, pos, vel, kind, i, node_force):
-    """The bending joint at node i (rtns.physics.bending) added to node_force; returns its (spring, dashpot)
-    power."""
-    f0x, f0y, f2x, f2y, spring, dashpot, phidot = joint_force(
-        model.joint_stiffness[i], model.joint_damping[i], model.rest_length[i - 1], model.rest_length[i],
-        pos[i, 0] - pos[i - 1, 0], pos[i, 1] - pos[i - 1, 1], pos[i + 1, 0] - pos[i, 0], pos[i + 1, 1] - pos[i, 1],
-        vel[i, 0] - vel[i - 1, 0], vel[i, 1] - vel[i - 1, 1], vel[i + 1, 0] - vel[i, 0], vel[i + 1, 1] - vel[i, 1])
+def add_joint_spring(model, pos, vel, i, node_force):
+    """The bending spring of the joint at node i (rtns.physics.bending) added to node_force; returns its power
+    on the joint, k·φ·φ̇ (the dashpots are implicit: rtns.core.damping.relax_joints)."""
+    f0x, f0y, f2x, f2y, _ = joint_force(
+        model.joint_stiffness[i], model.rest_length[i - 1], model.rest_length[i],
+        pos[i, 0] - pos[i - 1, 0], pos[i, 1] - pos[i - 1, 1], pos[i + 1, 0] - pos[i, 0], pos[i + 1, 1] - pos[i, 1])
     node_force[i - 1, 0] += f0x
     node_force[i - 1, 1] += f0y
     node_force[i + 1, 0] += f2x
     node_force[i + 1, 1] += f2y
     node_force[i, 0] -= f0x + f2x
     node_force[i, 1] -= f0y + f2y
-    return spring * phidot, dashpot * phidot
+    return (f0x * (vel[i, 0] - vel[i - 1, 0]) + f0y * (vel[i, 1] - vel[i - 1, 1])
+            - f2x * (vel[i + 1, 0] - vel[i, 0]) - f2y * (vel[i + 1, 1] - vel[i, 1]))
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -213,12 +211,10 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
             node_force[e + 1, 0] += 0.5 * fx
             node_force[e + 1, 1] += 0.5 * fy
             power[P_AERO] += fx * mvx + fy * mvy
-    if model.bending:
+    if model.bending_springs:
         for i in range(1, n - 1):
-            if joint_bends(model, kind, i):
-                spring, dashpot = add_joint_forces(model, pos, vel, kind, i, node_force)
-                power[P_ELASTIC] += spring
-                power[P_DAMPING] -= dashpot
+            if model.joint_stiffness[i] > 0.0 and joint_bends(kind, i):
+                power[P_ELASTIC] += add_joint_spring(model, pos, vel, i, node_force)
     for i in range(n):
         if kind[i] != FREE:
             continue
@@ -238,9 +234,9 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
 @njit(cache=True, fastmath=FAST_MATH)
 def fast_accelerations(model, y, kind, peak, out, joint_force_work):
     """The accelerations of the free nodes from the elastic forces of the sub-stepped elements alone (their
-    law on the element's strain; not the one leaving the container mouth) and from the bending joints
+    law on the element's strain; not the one leaving the container mouth) and from the bending springs
     between two of them, into out[ndof:]; zero elsewhere. Returns those forces' power on their elements,
-    Σ T·dl/dt (W), bending's included. ``joint_force_work`` is an (n, 2) work array."""
+    Σ T·dl/dt (W), the springs' k·φ·φ̇ included. ``joint_force_work`` is an (n, 2) work array."""
     ndof = y.size // 2
     for k in range(ndof, y.size):
         out[k] = 0.0
@@ -266,13 +262,13 @@ def fast_accelerations(model, y, kind, peak, out, joint_force_work):
         if kind[e + 1] == FREE:
             out[ndof + b] -= fx / model.node_mass[e + 1]
             out[ndof + b + 1] -= fy / model.node_mass[e + 1]
-    if model.bending:
+    if model.bending_springs:
         pos, vel = y[ROCKET_DOF:ndof].reshape(n, 2), y[ndof + ROCKET_DOF:].reshape(n, 2)
         joint_force_work[:, :] = 0.0
         for i in range(1, n - 1):
-            if model.sub_stepped[i - 1] and model.sub_stepped[i] and joint_bends(model, kind, i):
-                spring, dashpot = add_joint_forces(model, pos, vel, kind, i, joint_force_work)
-                power += spring + dashpot
+            if model.sub_stepped[i - 1] and model.sub_stepped[i] and model.joint_stiffness[i] > 0.0 \
+                    and joint_bends(kind, i):
+                power += add_joint_spring(model, pos, vel, i, joint_force_work)
         for i in range(n):
             if kind[i] == FREE:
                 out[ndof + ROCKET_DOF + 2 * i] += joint_force_work[i, 0] / model.node_mass[i]

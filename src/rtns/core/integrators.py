@@ -15,7 +15,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from rtns.core.damping import relax_branches
+from rtns.core.damping import relax_branches, relax_joints
 from rtns.core.equations import (
     MOUTH_LATCH, N_POWER, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back, law_params, leaves_mouth,
     tail_point,
@@ -230,7 +230,7 @@ def _break_away(model, t, kind, tension, latches, track):
 
 # work arrays of one step, allocated once per call of `advance`
 Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
-                           "stage", "diag", "upper", "rhs", "unit", "joint_force"])
+                           "stage", "diag", "upper", "rhs", "unit", "joint_force", "joint_rows", "joint_gradient"])
 
 
 @njit(cache=True)
@@ -238,7 +238,8 @@ def new_work(n, size):
     m = max(n - 1, 0)
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((n, 2)))
+                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((n, 2)),
+                np.empty((n, 4)), np.empty((n, 4)))
 
 
 @njit(cache=True)
@@ -342,9 +343,9 @@ def advance(
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
     Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the step rules
-    (:func:`_step_rules`), running extremes, landing and rest; then one step of the integrator (RK4 or
-    symplectic Euler), followed by the update of the viscoelastic branches (rtns.core.damping, backward Euler
-    with the velocities). Samples every step index (counted from step0) divisible by sample_every into out_*;
+    (:func:`_step_rules`), running extremes, landing and rest; then one step of the integrator (RK4, Verlet or
+    symplectic Euler), followed by the updates of the viscoelastic branches and of the bending dashpots
+    (rtns.core.damping, backward Euler with the velocities). Samples every step index (counted from step0) divisible by sample_every into out_*;
     status receives [code, steps taken, samples written, index of the offending node/element].
     """
     n = model.node_mass.size
@@ -391,6 +392,8 @@ def advance(
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
             relax_branches(model, y, kind, dt, branch, branch_parts, energy, w.diag, w.upper, w.rhs, w.unit)
+        if model.bending_dashpots:
+            relax_joints(model, y, kind, dt, energy, w.joint_rows, w.joint_gradient, w.joint_force)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     if integrator == VERLET and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)

@@ -45,36 +45,31 @@ def fastest_node(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0
     return int(np.argmax(rates)) if rates.size and rates.max() > 0 else -1
 
 
-def bending_rates(system, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(ω², γ) of each node from the bending joints (rtns.physics.bending; ``joints`` a node mask, default
-    all): Gershgorin on the joint at node j, whose force gradient is k_j·g·gᵀ with |g| = 1/l at its ends and
-    2/l at its middle node (l the shortest of its segments' rest lengths), gives the rows 4·k_j/l² and
-    8·k_j/l²; the dashpots' decay rate is bounded alike with c_j. Both are per unit mass."""
+def bending_rates(system, joints: np.ndarray | None = None) -> np.ndarray:
+    """ω² of each node from the bending springs (rtns.physics.bending; ``joints`` a node mask, default all):
+    Gershgorin on the joint at node j, whose force gradient is k_j·g·gᵀ with |g| = 1/l at its ends and 2/l at
+    its middle node (l the shortest of its segments' rest lengths), gives the rows 4·k_j/l² and 8·k_j/l², per
+    unit mass. The dashpots are implicit (rtns.core.damping.relax_joints) and bound nothing."""
     n = system.n_nodes
     stiffness = system.joint_stiffness if joints is None else np.where(joints, system.joint_stiffness, 0.0)
-    damping = system.joint_damping if joints is None else np.where(joints, system.joint_damping, 0.0)
-    omega2, gamma = np.zeros(n), np.zeros(n)
-    if n < 3 or not (stiffness.any() or damping.any()):
-        return omega2, gamma
-    shortest = np.minimum(system.rest_length[:-1], system.rest_length[1:])  # at nodes 1 … n-2
-    for value, out in ((stiffness, omega2), (damping, gamma)):
-        row = value[1:-1] / shortest**2
-        out[1:-1] += 8.0 * row
-        out[:-2] += 4.0 * row
-        out[2:] += 4.0 * row
-    mass = np.where(system.node_mass > 0, system.node_mass, np.inf)
-    return omega2 / mass, gamma / mass
+    omega2 = np.zeros(n)
+    if n < 3 or not stiffness.any():
+        return omega2
+    row = stiffness[1:-1] / np.minimum(system.rest_length[:-1], system.rest_length[1:]) ** 2  # nodes 1 … n-2
+    omega2[1:-1] += 8.0 * row
+    omega2[:-2] += 4.0 * row
+    omega2[2:] += 4.0 * row
+    return omega2 / np.where(system.node_mass > 0, system.node_mass, np.inf)
 
 
 def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
                elements: np.ndarray | None = None, joints: np.ndarray | None = None) -> np.ndarray:
-    """Each node's Gershgorin rate √(2·Σk/m + ω_g² + ω_b²) + γ_b (1/s; zero for a node that does not move),
-    ω_b and γ_b from :func:`bending_rates` (an explicit kick of a decay rate γ is stable for γ·dt < 2, as a
-    mode of ω for ω·dt < 2; together, conservatively, for (ω + γ)·dt < 2)."""
+    """Each node's Gershgorin rate √(2·Σk/m + ω_g² + ω_b²) (1/s; zero for a node that does not move), ω_b from
+    :func:`bending_rates`."""
     if joints is None and elements is not None:
         joints = np.zeros(system.n_nodes, dtype=bool)
         joints[1:-1] = elements[:-1] & elements[1:]
-    bend_omega2, bend_gamma = bending_rates(system, joints)
+    bend_omega2 = bending_rates(system, joints)
     k = system.axial_stiffness / system.rest_length
     if elements is not None:
         k = np.where(elements, k, 0.0)
@@ -88,8 +83,7 @@ def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0
         mass[0] += rocket.tail_mass()
     moving = np.isin(system.node_kind, (FREE, HELD, ATTACHED, STOWED)) & (mass > 0)
     rates = np.zeros(system.n_nodes)
-    rates[moving] = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2 + bend_omega2[moving]) \
-        + bend_gamma[moving]
+    rates[moving] = np.sqrt(2.0 * node_stiffness[moving] / mass[moving] + ground_omega2 + bend_omega2[moving])
     return rates
 
 

@@ -17,7 +17,10 @@ curvature is φ/l̄); it does the work M·dφ, so the nodes take the forces F = 
 
 with n the segments' unit normals (tangents turned +90°): the three forces sum to zero and their moment is M
 (momentum and angular momentum conserved). The fastest mode it adds is the zig-zag, ω² = 16·EI/(μ·l⁴) for
-the spring and a decay rate 16·c_b/(μ·l⁴) for the dashpot (rtns.core.stepping bounds both).
+the spring (rtns.core.stepping bounds it: the spring is explicit) and a decay rate 16·c_b/(μ·l⁴) for the
+dashpot, which grows as l⁻⁴ and would make a fine mesh's explicit step collapse: the dashpots are integrated
+implicitly instead, by backward Euler after each step (rtns.core.damping.relax_joints), from the gradient
+:func:`joint_gradient`.
 """
 
 from __future__ import annotations
@@ -27,26 +30,27 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def joint_force(stiffness, damping, rest_a, rest_b, ax, ay, bx, by, vax, vay, vbx, vby):
-    """The joint between segments a = (ax, ay) and b = (bx, by) (their chords, node i−1 to i and i to i+1),
-    whose ends move apart at va and vb: the forces on nodes i−1 and i+1 (node i takes minus their sum), the
-    spring's and the dashpot's moments and φ̇. The lengths in ∂φ/∂x are guarded at half the rest length, so
-    that a segment nearly folded onto itself does not make the force blow up; a segment of no length gives
-    none."""
+def joint_gradient(rest_a, rest_b, ax, ay, bx, by):
+    """∂φ/∂x at nodes i − 1 and i + 1 (node i takes minus their sum) of the joint between segments
+    a = (ax, ay) and b = (bx, by) (their chords, node i − 1 to i and i to i + 1): n_a/l_a and n_b/l_b, so that
+    φ̇ = ∂φ/∂x · v. The lengths are guarded at half the rest length, so that a segment nearly folded onto
+    itself does not make the force blow up; a segment of no length gives none."""
     la = np.sqrt(ax * ax + ay * ay)
     lb = np.sqrt(bx * bx + by * by)
     if la <= 1e-9 * rest_a or lb <= 1e-9 * rest_b:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    ga = 1.0 / max(la, 0.5 * rest_a)
-    gb = 1.0 / max(lb, 0.5 * rest_b)
-    nax, nay = -ay / la, ax / la
-    nbx, nby = -by / lb, bx / lb
-    phi = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
-    phidot = (nbx * vbx + nby * vby) * gb - (nax * vax + nay * vay) * ga
-    spring = stiffness * phi
-    dashpot = damping * phidot
-    m = spring + dashpot
-    return -m * nax * ga, -m * nay * ga, -m * nbx * gb, -m * nby * gb, spring, dashpot, phidot
+        return 0.0, 0.0, 0.0, 0.0
+    ga = 1.0 / (la * max(la, 0.5 * rest_a))
+    gb = 1.0 / (lb * max(lb, 0.5 * rest_b))
+    return -ay * ga, ax * ga, -by * gb, bx * gb
+
+
+@njit(cache=True, inline="always")
+def joint_force(stiffness, rest_a, rest_b, ax, ay, bx, by):
+    """The spring of the joint between segments a and b (as :func:`joint_gradient`): the forces −k·φ·∂φ/∂x on
+    nodes i − 1 and i + 1 (node i takes minus their sum) and the moment k·φ."""
+    g0x, g0y, g2x, g2y = joint_gradient(rest_a, rest_b, ax, ay, bx, by)
+    moment = stiffness * np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+    return -moment * g0x, -moment * g0y, -moment * g2x, -moment * g2y, moment
 
 
 def stored_energy(joint_stiffness, rest_length, pos) -> float:
