@@ -16,7 +16,7 @@ each of the three spans is within the tests' span, and dt/2 and the halved mesh 
 the convergence study's tolerances (rtns.analysis.convergence: 5 ms on times, 0.5 % on range and apex).
 
 Usage: python benchmarks/robust_regime.py [--n 16] [--seed 1] [--preset prototype] [--variants 3,4,6]
-                                          [--t-end 6] [--workers 1]
+                                          [--t-end 6] [--workers 1] [--set PATH=VALUE ...]
 """
 
 from __future__ import annotations
@@ -140,6 +140,8 @@ def main() -> None:
                              "is the preset as shipped")
     parser.add_argument("--t-end", type=float, default=6.0, help="end of each run in s (default 6)")
     parser.add_argument("--workers", type=int, default=1, help="processes (default 1: in this process)")
+    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                        help="override a field of the preset for every variant, as rtns simulate --set (repeatable)")
     args = parser.parse_args()
     if args.n < 1 or args.workers < 1:
         parser.error("--n and --workers must be at least 1")
@@ -150,7 +152,7 @@ def main() -> None:
     if not lengths:
         parser.error("--variants: no lengths given")
 
-    t_end = [f"numerics.t_end_s={args.t_end!r}"]
+    t_end = [f"numerics.t_end_s={args.t_end!r}", *args.set]
     try:
         shipped = rtns.load_config(preset=args.preset, overrides=t_end)
     except ConfigError as err:
@@ -171,7 +173,7 @@ def main() -> None:
     print(f"== preset {args.preset}: wire rope as shipped {shipped_length:g} m; ensemble of {args.n} "
           f"(seed {args.seed}): thrust × U[{1 - THRUST_SCATTER:g}, {1 + THRUST_SCATTER:g}], "
           f"launch angle ±{ANGLE_SCATTER_DEG:g}°, launcher ±{LAUNCHER_SCATTER_M * 1e3:g} mm in x and y; "
-          f"t_end {args.t_end:g} s; {args.workers} worker(s)")
+          f"t_end {args.t_end:g} s; {args.workers} worker(s)" + (f"; with {' '.join(args.set)}" if args.set else ""))
     print(f"flight tests' spans ({spans_source}): flight time {spans_ref['flight_time_s']:.2f} s, "
           f"apex {spans_ref['apex_m']:.2f} m, range {spans_ref['range_m']:.2f} m")
 
@@ -180,7 +182,7 @@ def main() -> None:
     for length in lengths:
         as_shipped = math.isclose(length, shipped_length, rel_tol=0, abs_tol=1e-9)
         overrides = list(t_end) if as_shipped else t_end + [f"sections.wire_rope.length_m={length!r}"]
-        label = f"{length:g} m" + (" (shipped)" if as_shipped else "")
+        label = f"{length:g} m" + (" (shipped)" if as_shipped and not args.set else "")
         cases.append((label, overrides, load(args.preset, overrides)))
 
     started = time.perf_counter()
