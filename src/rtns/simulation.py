@@ -16,7 +16,7 @@ from rtns.config.errors import ConfigError
 from rtns.config.schema import SystemConfig
 from rtns.core import integrators, kinds
 from rtns.core.equations import MOUTH_LATCH, N_LATCHES, RAIL_LATCH, ROCKET_DOF, Bridle, Ground, Model, Mouth, Rail
-from rtns.core.stepping import align_to_output, fastest_node, highest_rate, stable_step
+from rtns.core.stepping import align_to_output, fastest_node, highest_rate, joints_between, stable_step
 from rtns.interrupts import signals_held
 from rtns.results.energy import energy_account
 from rtns.results.result import Result, RunInfo
@@ -165,7 +165,7 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
     num = config.numerics
     slow = ~model.sub_stepped
     rate = highest_rate(system, bridle_stiffness=model.bridle.stiffness, ground_omega2=model.ground.omega2,
-                        elements=slow, joints=~sub_stepped_joints(model))
+                        elements=slow, joints=~joints_between(model.sub_stepped))
     if num.dt_s is not None:
         dt, rule = num.dt_s, "fixed"
     else:
@@ -191,17 +191,9 @@ def choose_step(config: SystemConfig, system: System, model: Model) -> StepChoic
     return StepChoice(dt, sample_every, rate, rule, substeps, capped)
 
 
-def sub_stepped_joints(model: Model) -> np.ndarray:
-    """The bending joints that Verlet sub-steps: those between two sub-stepped elements
-    (rtns.core.equations.fast_accelerations)."""
-    joints = np.zeros(model.node_mass.size, dtype=bool)
-    joints[1:-1] = model.sub_stepped[:-1] & model.sub_stepped[1:]
-    return joints
-
-
 def _set_by(system: System, model: Model, elements: np.ndarray, bridle: bool = True) -> str:
     """' (section)': where the node with the fastest rate of the step rule sits."""
-    joints = sub_stepped_joints(model)
+    joints = joints_between(model.sub_stepped)
     node = fastest_node(system, bridle_stiffness=model.bridle.stiffness if bridle else 0.0,
                         ground_omega2=model.ground.omega2 if bridle else 0.0, elements=elements,
                         joints=~joints if bridle else joints)  # bridle: the slow forces
@@ -240,7 +232,7 @@ def _what_sets_the_step(config: SystemConfig, system: System, model: Model, step
             return f"{step.substeps} sub-steps a step: " + _node_and_elements(system, node, "sets the sub-step")
     else:
         node = fastest_node(system, model.bridle.stiffness, model.ground.omega2, ~model.sub_stepped,
-                            ~sub_stepped_joints(model))
+                            ~joints_between(model.sub_stepped))
         if model.ground.omega2 > 0.5 * step.rate_max**2:
             return f"ground.contact_frequency_hz = {config.ground.contact_frequency_hz:g} sets the step"
     return _node_and_elements(system, node, "sets the step")

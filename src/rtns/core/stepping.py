@@ -62,13 +62,20 @@ def bending_rates(system, joints: np.ndarray | None = None) -> np.ndarray:
     return omega2 / np.where(system.node_mass > 0, system.node_mass, np.inf)
 
 
+def joints_between(elements: np.ndarray) -> np.ndarray:
+    """The node mask of the bending joints between two of ``elements`` (an element mask): with the
+    sub-stepped elements, the joints whose springs Verlet sub-steps (rtns.core.equations.fast_accelerations)."""
+    joints = np.zeros(elements.size + 1, dtype=bool)
+    joints[1:-1] = elements[:-1] & elements[1:]
+    return joints
+
+
 def node_rates(system, bridle_stiffness: float = 0.0, ground_omega2: float = 0.0,
                elements: np.ndarray | None = None, joints: np.ndarray | None = None) -> np.ndarray:
     """Each node's Gershgorin rate √(2·Σk/m + ω_g² + ω_b²) (1/s; zero for a node that does not move), ω_b from
     :func:`bending_rates`."""
     if joints is None and elements is not None:
-        joints = np.zeros(system.n_nodes, dtype=bool)
-        joints[1:-1] = elements[:-1] & elements[1:]
+        joints = joints_between(elements)
     bend_omega2 = bending_rates(system, joints)
     k = system.axial_stiffness / system.rest_length
     if elements is not None:
