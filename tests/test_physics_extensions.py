@@ -979,7 +979,7 @@ def test_branch_update_conserves_momentum_and_only_dissipates(band):
     branch_before, parts_before, v_before = branch.copy(), parts.copy(), y[ndof + 3:].reshape(n, 2).copy()
     h = 1e-4
     relax_branches(model, y, kind, h, branch, parts, energy, np.empty(n - 1), np.empty(n - 1), np.empty(n - 1),
-                   np.empty((n - 1, 2)))
+                   np.empty((n - 1, 2)), np.empty((n - 1, 2)))
     after = momentum_and_kinetic_energy()
     pos, vel = y[3:ndof].reshape(n, 2), y[ndof + 3:].reshape(n, 2)
     chord = np.diff(pos, axis=0)

@@ -50,13 +50,14 @@ from rtns.physics.bending import joint_gradient
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def relax_branches(model, y, kind, h, branch, parts, energy, diag, upper, rhs, unit):
+def relax_branches(model, y, kind, h, branch, parts, energy, diag, upper, rhs, unit, relaxation):
     """Backward-Euler step of length h of the branches and the node velocities of y, in place: ``parts``
     (n − 1, K) the branch forces T_j, ``branch`` (n − 1,) their sums, the force the kernels add.
 
     ``diag``, ``upper`` and ``rhs`` (n − 1,) and ``unit`` (n − 1, 2) are work arrays: row e of the system has
     diag[e] at column e and upper[e] at column e + 1 (and upper[e − 1] at e − 1); unit[e] is the direction of
-    a loaded branch's element (zero for the others)."""
+    a loaded branch's element (zero for the others); ``relaxation`` (n − 1, 2) keeps each loaded element's C_e
+    and Σ_j (a_j − 1)·T_j for the branches' shares."""
     n = model.node_mass.size
     ndof = y.size // 2
     for e in range(n - 1):
@@ -64,15 +65,17 @@ def relax_branches(model, y, kind, h, branch, parts, energy, diag, upper, rhs, u
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
         length = np.sqrt(dx * dx + dy * dy)
         compliance, relaxing = 0.0, 0.0  # C_e and Σ_j (a_j − 1)·T_j
-        for j in range(parts.shape[1]):
-            relax = 1.0 / (1.0 + h / model.branch_time[e, j])
-            compliance += relax * model.branch_stiffness[e, j] * h
-            relaxing += (relax - 1.0) * parts[e, j]
-        if compliance <= 0.0 or length <= model.rest_length[e] or leaves_mouth(kind, e):
+        if length > model.rest_length[e] and not leaves_mouth(kind, e):
+            for j in range(parts.shape[1]):
+                relax = 1.0 / (1.0 + h / model.branch_time[e, j])
+                compliance += relax * model.branch_stiffness[e, j] * h
+                relaxing += (relax - 1.0) * parts[e, j]
+        if compliance <= 0.0:  # slack, leaving the mouth, or without branches
             branch[e] = 0.0
             parts[e, :] = 0.0
             unit[e, 0], unit[e, 1] = 0.0, 0.0
             continue
+        relaxation[e, 0], relaxation[e, 1] = compliance, relaxing
         ux, uy = dx / length, dy / length
         unit[e, 0], unit[e, 1] = ux, uy
         inv_a = 1.0 / model.node_mass[e] if kind[e] == FREE else 0.0
@@ -92,7 +95,7 @@ def relax_branches(model, y, kind, h, branch, parts, energy, diag, upper, rhs, u
         if e > start:  # elements start … e − 1 are loaded, joining nodes start … e
             _thomas(diag[start:e], upper[start:e - 1], rhs[start:e])
             kinetic_change += _apply_increments(model, y, kind, h, unit, rhs, start, e)
-            _share_increments(model, h, branch, parts, rhs, start, e)
+            _share_increments(model, h, branch, parts, rhs, relaxation, start, e)
         start = e + 1
     energy[P_DAMPING] += kinetic_change
 
@@ -122,16 +125,12 @@ def _apply_increments(model, y, kind, h, unit, increment, first, end):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _share_increments(model, h, branch, parts, increment, first, end):
+def _share_increments(model, h, branch, parts, increment, relaxation, first, end):
     """Each branch of elements first … end − 1 takes T_j⁺ = a_j·(T_j + k_j·h·dl/dt⁺), with dl/dt⁺ recovered
-    from the element's increment ΔT_e = C_e·dl/dt⁺ + Σ_j (a_j − 1)·T_j; the sum is the kernels' force."""
+    from the element's increment ΔT_e = C_e·dl/dt⁺ + Σ_j (a_j − 1)·T_j (``relaxation``: C_e and that sum);
+    the sum of the branches is the kernels' force."""
     for e in range(first, end):
-        compliance, relaxing = 0.0, 0.0
-        for j in range(parts.shape[1]):
-            relax = 1.0 / (1.0 + h / model.branch_time[e, j])
-            compliance += relax * model.branch_stiffness[e, j] * h
-            relaxing += (relax - 1.0) * parts[e, j]
-        ldot = (increment[e] - relaxing) / compliance
+        ldot = (increment[e] - relaxation[e, 1]) / relaxation[e, 0]
         total = 0.0
         for j in range(parts.shape[1]):
             relax = 1.0 / (1.0 + h / model.branch_time[e, j])

@@ -230,7 +230,8 @@ def _break_away(model, t, kind, tension, latches, track):
 
 # work arrays of one step, allocated once per call of `advance`
 Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
-                           "stage", "diag", "upper", "rhs", "unit", "joint_force", "joint_rows", "joint_gradient"])
+                           "stage", "diag", "upper", "rhs", "unit", "relaxation", "joint_force", "joint_rows",
+                           "joint_gradient"])
 
 
 @njit(cache=True)
@@ -238,7 +239,7 @@ def new_work(n, size):
     m = max(n - 1, 0)
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((n, 2)),
+                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((m, 2)), np.empty((n, 2)),
                 np.empty((n, 4)), np.empty((n, 4)))
 
 
@@ -391,7 +392,8 @@ def advance(
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
-            relax_branches(model, y, kind, dt, branch, branch_parts, energy, w.diag, w.upper, w.rhs, w.unit)
+            relax_branches(model, y, kind, dt, branch, branch_parts, energy, w.diag, w.upper, w.rhs, w.unit,
+                           w.relaxation)
         if model.bending_dashpots:
             relax_joints(model, y, kind, dt, energy, w.joint_rows, w.joint_gradient, w.joint_force)
         if model.has_rocket and kind[0] == ATTACHED:
