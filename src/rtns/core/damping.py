@@ -180,7 +180,7 @@ def relax_joints(model, y, kind, h, energy, rows, gradient, change):
             continue
         acting = True
         g1x, g1y = -g0x - g2x, -g0y - g2y
-        w0, w1, w2 = _mobility(model, kind, i - 1), _mobility(model, kind, i), _mobility(model, kind, i + 1)
+        w0, w1, w2 = 1.0 / model.node_mass[i - 1], 1.0 / model.node_mass[i], 1.0 / model.node_mass[i + 1]
         rows[i, 0] = (g0x * g0x + g0y * g0y) * w0 + (g1x * g1x + g1y * g1y) * w1 + (g2x * g2x + g2y * g2y) * w2 \
             + 1.0 / (model.joint_damping[i] * h)
         rows[i, 3] = (g0x * vel[i - 1, 0] + g0y * vel[i - 1, 1] + g1x * vel[i, 0] + g1y * vel[i, 1]
@@ -206,22 +206,15 @@ def relax_joints(model, y, kind, h, energy, rows, gradient, change):
         change[i + 1, 0] -= h * moment * g2x
         change[i + 1, 1] -= h * moment * g2y
     kinetic = 0.0
-    for i in range(n):
-        w = _mobility(model, kind, i)
-        if w == 0.0:
+    for i in range(n):  # only the free nodes of acting joints have a change
+        if change[i, 0] == 0.0 and change[i, 1] == 0.0:
             continue
-        dvx, dvy = change[i, 0] * w, change[i, 1] * w
         m = model.node_mass[i]
+        dvx, dvy = change[i, 0] * (1.0 / m), change[i, 1] * (1.0 / m)
         kinetic += m * (vel[i, 0] * dvx + vel[i, 1] * dvy) + 0.5 * m * (dvx * dvx + dvy * dvy)
         vel[i, 0] += dvx
         vel[i, 1] += dvy
     energy[P_DAMPING] += kinetic
-
-
-@njit(cache=True, inline="always")
-def _mobility(model, kind, i):
-    """1/m of a node that moves freely, else 0."""
-    return 1.0 / model.node_mass[i] if kind[i] == FREE else 0.0
 
 
 @njit(cache=True, fastmath=FAST_MATH)
