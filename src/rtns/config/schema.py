@@ -179,7 +179,8 @@ class Section(Strict):
     )
     damping_reference_frequency_hz: float = Field(75.0, gt=0, le=1e6, description="where that peak lies")
     damping_band_hz: list[Frequency] | None = Field(
-        None, min_length=2, max_length=2, description="instead of one peak at damping_reference_frequency_hz (then unused): the damping ratio "
+        None, min_length=2, max_length=2,
+        description="instead of one peak at damping_reference_frequency_hz (then unused): the damping ratio "
         "held across this band (low, high), a Prony series of branches two a decade "
         "(rtns.physics.tension.relaxation_spectrum)"
     )

@@ -151,8 +151,9 @@ def add_joint_spring(model, pos, vel, i, node_force):
 
 @njit(cache=True, fastmath=FAST_MATH)
 def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, element_tension, element_strain, power):
-    """Tension (the law plus the sum of its viscoelastic branch forces ``branch``), payout and line drag of every element
-    added to its nodes, then each node's weight, bar drag and ground contact (eqs. 40, 42)."""
+    """Tension (the law plus the sum of its viscoelastic branch forces ``branch``), payout and line drag of every
+    element added to its nodes, then the bending springs, each node's weight, bar drag and ground contact
+    (eqs. 40, 42)."""
     n = pos.shape[0]
     half_rho = 0.5 * model.air_density
     speed, href, alpha = model.wind

@@ -239,8 +239,8 @@ def new_work(n, size):
     m = max(n - 1, 0)
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((m, 2)), np.empty((n, 2)),
-                np.empty((n, 4)), np.empty((n, 4)))
+                np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty((m, 2)),
+                np.empty((n, 2)), np.empty((n, 4)), np.empty((n, 4)))
 
 
 @njit(cache=True)
@@ -346,8 +346,9 @@ def advance(
     Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the step rules
     (:func:`_step_rules`), running extremes, landing and rest; then one step of the integrator (RK4, Verlet or
     symplectic Euler), followed by the updates of the viscoelastic branches and of the bending dashpots
-    (rtns.core.damping, backward Euler with the velocities). Samples every step index (counted from step0) divisible by sample_every into out_*;
-    status receives [code, steps taken, samples written, index of the offending node/element].
+    (rtns.core.damping, backward Euler with the velocities). Samples every step index (counted from step0)
+    divisible by sample_every into out_*; status receives [code, steps taken, samples written, index of the
+    offending node/element].
     """
     n = model.node_mass.size
     w = new_work(n, y.size)

@@ -93,10 +93,10 @@ def relaxation_spectrum(damping_ratio: float, reference_frequency_hz: float,
     """(k_j, τ_j) of the material's viscoelastic branches: without a band, the one :func:`maxwell_branch` whose
     loss peaks at the reference frequency; with ``band_hz``, a Prony series whose damping ratio tan δ/2 is
     ``damping_ratio`` from band_hz[0] to band_hz[1]: relaxation frequencies 1/(2πτ_j) spaced evenly in log
-    from half a spacing below the band to half a spacing above it, k_j ≥ 0 by non-negative least squares on the linear condition
-    Σ k_j·(g_j − 2ζ·h_j) = 2ζ (g_j, h_j the loss and storage terms of the formula above) at 40 frequencies a
-    decade across the band, each weighted by 1/E' from the fit before (so that the error in tan δ, not in the
-    loss modulus, is what is least)."""
+    from half a spacing below the band to half a spacing above it, k_j ≥ 0 by non-negative least squares on
+    the linear condition Σ k_j·(g_j − 2ζ·h_j) = 2ζ (g_j, h_j the loss and storage terms of the formula above)
+    at 40 frequencies a decade across the band, each weighted by 1/E' from the fit before (so that the error
+    in tan δ, not in the loss modulus, is what is least)."""
     if damping_ratio <= 0.0:
         return np.zeros(1), np.ones(1)
     if band_hz is None:
