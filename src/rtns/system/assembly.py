@@ -111,7 +111,8 @@ def build_system(config: SystemConfig) -> System:
     fields = {k: parts[k] for k in (
         "node_mass", "node_kind", "node_is_bar", "rest_length", "axial_stiffness", "branch_stiffness", "branch_time",
         "joint_stiffness", "joint_damping", "linear_density", "drag_normal_width", "drag_tangential_width",
-        "node_drag_area", "node_bar_mass", "law_id", "law_params", "tow_elements", "retaining_elements", "mouth_tie_length",
+        "node_drag_area", "node_bar_mass", "law_id", "law_params", "tow_elements", "retaining_elements",
+        "mouth_tie_length",
     )}
     return System(
         **fields,
