@@ -52,8 +52,7 @@ def mechanical_energy(system, y, peak, bridle=(0.0, 0.0)) -> dict[str, float]:
         np.sum(stored_energy(system.law_id, system.law_params, system.axial_stiffness, system.rest_length, strain,
                              peak))
     )
-    if system.n_nodes > 2:
-        elastic += bending.stored_energy(system.joint_stiffness, system.rest_length, pos)
+    elastic += bending.stored_energy(system.joint_stiffness, system.rest_length, pos)
     return {"kinetic_J": kinetic, "potential_J": potential, "elastic_J": elastic + elastic_bridle}
 
 
