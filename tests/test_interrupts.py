@@ -151,3 +151,25 @@ def test_a_signal_held_back_is_delivered_once_the_block_ends():
             finished.append(True)
     assert finished == [True]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+PROBE = """
+import sys
+import rtns.cli as cli
+argv = sys.argv[1:]
+cli._load_libraries(cli._parser().parse_args(argv))
+before = set(sys.modules)
+assert cli.main(argv) == 0
+late = sorted(m for m in set(sys.modules) - before if (getattr(sys.modules[m], "__file__", "") or "").endswith(".so"))
+print(" ".join(late))
+"""
+
+
+@pytest.mark.slow
+def test_a_run_initialises_no_c_extension_after_the_held_libraries(tmp_path):
+    """Everything a run's C extensions need is imported while signals are held (cli._load_libraries): one that
+    initialises later, as netCDF4 and dask's did on the first write, lets a Ctrl-C kill the interpreter (the
+    run then ended with 'rtns: interrupted' but died of SIGINT, -2, in one of 491 tests)."""
+    out = subprocess.run([sys.executable, "-c", PROBE, "simulate", *RUN, "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True, check=True).stdout
+    assert out.splitlines()[-1].strip() == "", out.splitlines()[-1]

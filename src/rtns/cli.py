@@ -375,18 +375,21 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _load_libraries(args) -> None:
-    """Import the command's libraries (numba, scipy, xarray, matplotlib: about a second) with Ctrl-C and
-    SIGTERM held back (rtns.interrupts)."""
+    """Import the command's libraries (numba, scipy, xarray, matplotlib and its Agg backend, the netCDF writer:
+    a second or two) with Ctrl-C and SIGTERM held back (rtns.interrupts)."""
     import importlib
 
     from rtns.interrupts import signals_held
+    from rtns.results.files import load_netcdf_writer
 
     modules = ["rtns.simulation"]
     if args.command == "simulate" and _writes_figures(args):
-        modules.append("rtns.plots.figures")
+        modules += ["rtns.plots.figures", "matplotlib.backends.backend_agg"]
     with signals_held():
         for name in modules:
             importlib.import_module(name)
+        if args.command in ("simulate", "dispersion", "sweep"):  # the commands that write netCDF files
+            load_netcdf_writer()
 
 
 def _signal_behind(err: BaseException) -> BaseException | None:

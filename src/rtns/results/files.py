@@ -38,6 +38,22 @@ class OutputFolderError(OSError):
     """An output folder that cannot be written or must not be replaced; the message names it."""
 
 
+def write_netcdf(dataset, path: Path) -> Path:
+    """Write an xarray Dataset to ``path`` (netCDF4), atomically."""
+    return atomic_write(path, lambda tmp: dataset.to_netcdf(tmp, engine="netcdf4"))
+
+
+def load_netcdf_writer() -> None:
+    """Import what a first netCDF write imports, by writing a one-value dataset to a temporary file: netCDF4,
+    and the dask and distributed modules that xarray looks for as it writes (some 480 modules, several of them
+    C extensions). The command line calls it with signals held (rtns.interrupts): a Ctrl-C that lands while a
+    C extension initialises kills the interpreter even where the error is handled."""
+    import xarray as xr
+
+    with tempfile.TemporaryDirectory() as folder:
+        write_netcdf(xr.Dataset({"value": ("index", [0.0])}), Path(folder) / "probe.nc")
+
+
 MARKER = ".rtns-result"  # in every folder rtns writes whole: what it may replace without asking
 STAGING_TAG = ".rtns-staging-"
 

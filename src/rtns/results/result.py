@@ -18,7 +18,7 @@ from rtns.config.schema import SystemConfig
 from rtns.core.equations import ROCKET_DOF
 from rtns.physics.thrust import thrust_at
 from rtns.results.events import Event, first_unit_out, run_events
-from rtns.results.files import atomic_write
+from rtns.results.files import atomic_write, write_netcdf
 from rtns.results.phases import PHASE_QUANTITIES, phase_averages
 from rtns.system.assembly import System
 
@@ -155,7 +155,7 @@ class Result:
 
     def to_netcdf(self, path: str | Path) -> Path:
         """Write the time histories to a netCDF file, atomically (a failed write leaves no file)."""
-        return atomic_write(Path(path), lambda tmp: self.dataset.to_netcdf(tmp, engine="netcdf4"))
+        return write_netcdf(self.dataset, Path(path))
 
     def write_summary(self, path: str | Path) -> Path:
         text = json.dumps(self.summary(), indent=2) + "\n"

@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import xarray as xr
 
-from rtns.results.files import atomic_write
+from rtns.results.files import atomic_write, write_netcdf
 from rtns.studies.fields import units
 
 PERCENTILES = (5, 25, 50, 75, 95)
@@ -110,4 +110,4 @@ def write_statistics(stats: Mapping[str, Any], path: Path) -> Path:
 
 
 def write_dataset(ds: xr.Dataset, path: Path) -> Path:
-    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4"))
+    return write_netcdf(ds, path)
