@@ -127,6 +127,32 @@ def test_a_signal_that_lands_inside_an_extensions_import_ends_as_that_signal(mon
             assert capsys.readouterr().err == "rtns: interrupted\n"
 
 
+@pytest.mark.parametrize("signum, code, line", [(signal.SIGINT, 130, "rtns: interrupted"),
+                                               (signal.SIGTERM, 143, "rtns: terminated")], ids=["INT", "TERM"])
+def test_a_signal_an_extension_turns_into_its_own_error_still_ends_as_that_signal(signum, code, line, monkeypatch,
+                                                                                capsys):
+    """A signal whose exception a C extension replaces by its own, without the chain (matplotlib's Agg drawing
+    gave 'ValueError: Invalid bounding box' for a SIGTERM): main's handler saw the signal, so the run still
+    ends as it, in one line."""
+    import rtns.cli as cli
+
+    def drawing(args):
+        lost = False
+        try:
+            os.kill(os.getpid(), signum)
+            time.sleep(0.05)  # the handler runs between bytecodes: give it the chance to break in
+        except BaseException:
+            lost = True
+        if lost:
+            raise ValueError("Invalid bounding box")
+        return 0
+
+    monkeypatch.setattr(cli, "_command", drawing)
+    assert cli.main(["presets"]) == code
+    assert capsys.readouterr().err.splitlines() == [line]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main's handlers are gone again
+
+
 def test_an_ordinary_error_is_not_taken_for_an_interrupt(monkeypatch):
     import rtns.cli as cli
 

@@ -283,9 +283,18 @@ def _show_warning(message, category, *_args, **_kwargs) -> None:
     print(f"rtns: warning: {message}", file=sys.stderr)
 
 
+_signals_caught: list[int] = []  # the signals main's handlers took during the command
+
+
 def _terminate(signum, _frame) -> None:
+    _signals_caught.append(signum)
     print("rtns: terminated", file=sys.stderr)
     raise SystemExit(EXIT_TERMINATED)  # unwinds like Ctrl-C, so staging folders are removed
+
+
+def _interrupt(signum, _frame) -> None:
+    _signals_caught.append(signum)
+    raise KeyboardInterrupt
 
 
 def _times(text: str) -> list[float]:
@@ -340,7 +349,9 @@ def _calibrate(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     args.argv = sys.argv[1:] if argv is None else list(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    _signals_caught.clear()
+    previous = {signum: signal.signal(signum, handler)
+                for signum, handler in ((signal.SIGTERM, _terminate), (signal.SIGINT, _interrupt))}
     with warnings.catch_warnings():
         try:
             _load_libraries(args)
@@ -352,26 +363,29 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("always", RunWarning)
             warnings.showwarning = _show_warning
             return _command(args)
-        except (ConfigError, OutputFolderError) as err:
-            print(f"rtns: {err}", file=sys.stderr)
-            return EXIT_INPUT
-        except OSError as err:
-            print(f"rtns: {err.filename or ''}{': ' if err.filename else ''}{err.strerror or err}", file=sys.stderr)
-            return EXIT_INPUT
         except KeyboardInterrupt:
             print("rtns: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         except Exception as err:
-            # a signal that lands while a C extension initialises comes out as that extension's ImportError
+            # a signal that lands inside a C extension (its initialisation, a drawing, a write) comes out as
+            # that extension's own error: an ImportError raised from it, or a ValueError that lost it
             cause = _signal_behind(err)
-            if cause is None:
-                raise
-            if isinstance(cause, KeyboardInterrupt):
-                print("rtns: interrupted", file=sys.stderr)
-                return EXIT_INTERRUPTED
-            return EXIT_TERMINATED
+            if cause is not None or _signals_caught:
+                if isinstance(cause, KeyboardInterrupt) or (cause is None and _signals_caught[-1] == signal.SIGINT):
+                    print("rtns: interrupted", file=sys.stderr)
+                    return EXIT_INTERRUPTED
+                return EXIT_TERMINATED
+            if isinstance(err, (ConfigError, OutputFolderError)):
+                print(f"rtns: {err}", file=sys.stderr)
+                return EXIT_INPUT
+            if isinstance(err, OSError):
+                print(f"rtns: {err.filename or ''}{': ' if err.filename else ''}{err.strerror or err}",
+                      file=sys.stderr)
+                return EXIT_INPUT
+            raise
         finally:
-            signal.signal(signal.SIGTERM, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
 
 
 def _load_libraries(args) -> None:

@@ -12,6 +12,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
+from rtns.interrupts import signals_held
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -39,8 +41,12 @@ class OutputFolderError(OSError):
 
 
 def write_netcdf(dataset, path: Path) -> Path:
-    """Write an xarray Dataset to ``path`` (netCDF4), atomically."""
-    return atomic_write(path, lambda tmp: dataset.to_netcdf(tmp, engine="netcdf4"))
+    """Write an xarray Dataset to ``path`` (netCDF4), atomically, with Ctrl-C and SIGTERM held until the file
+    is closed (rtns.interrupts; a fraction of a second for a run's result): a signal that breaks into the
+    netCDF and HDF5 libraries mid-write leaves an open file behind them (suspected in a run that, interrupted,
+    did not exit within 120 s)."""
+    with signals_held():
+        return atomic_write(path, lambda tmp: dataset.to_netcdf(tmp, engine="netcdf4"))
 
 
 def load_netcdf_writer() -> None:
