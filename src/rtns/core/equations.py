@@ -162,13 +162,17 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, node_force, ele
         node_force[i, 0] = 0.0
         node_force[i, 1] = -model.node_mass[i] * model.gravity
     for e in range(n - 1):
+        if kind[e] == STOWED and kind[e + 1] == STOWED:  # both in the pile, at the mouth: folded, no force
+            element_strain[e] = -1.0
+            element_tension[e] = 0.0
+            continue
         dx = pos[e + 1, 0] - pos[e, 0]
         dy = pos[e + 1, 1] - pos[e, 1]
         length = np.sqrt(dx * dx + dy * dy)
         l0 = model.rest_length[e]
         strain = (length - l0) / l0
         element_strain[e] = strain
-        if length <= 1e-9 * l0:  # folded onto itself (stowed): no direction, no force
+        if length <= 1e-9 * l0:  # folded onto itself: no direction, no force
             element_tension[e] = 0.0
             continue
         ux, uy = dx / length, dy / length

@@ -290,7 +290,19 @@ def _add_power(energy, weight, power):
 
 
 @njit(cache=True)
-def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
+def sub_stepped_nodes(model):
+    """The nodes at either end of a sub-stepped element, in order: the only ones the fast forces move."""
+    n = model.node_mass.size
+    touched = np.zeros(n, dtype=np.bool_)
+    for e in range(n - 1):
+        if model.sub_stepped[e]:
+            touched[e] = True
+            touched[e + 1] = True
+    return np.nonzero(touched)[0]
+
+
+@njit(cache=True)
+def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w, fast_nodes):
     """Velocity Verlet with multiple time stepping (r-RESPA, Tuckerman et al. 1992) from y(t), whose
     derivative is already in w.k1: a half kick of the slow accelerations (all forces less the sub-stepped
     elements' elastic ones, rtns.core.equations.fast_accelerations), ``substeps`` velocity-Verlet steps of
@@ -299,20 +311,36 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
     per step. Forces that depend on velocity (drag, the payout's hold-back) are evaluated with the velocities
     of the kick they enter, which is first order in their velocity dependence. The power terms are integrated
     by the trapezoidal rule between the states at the step's ends (`advance` closes each step with the power
-    of the next step's first evaluation)."""
+    of the next step's first evaluation). ``fast_nodes``: :func:`sub_stepped_nodes`; every other node and the
+    rocket feel no fast force, so their velocity is constant over the sub-steps and they drift once, by dt."""
     ndof = y.size // 2
     fast_accelerations(model, y, kind, peak, w.k2, w.joint_force)
     for j in range(ndof, y.size):
         y[j] += 0.5 * dt * (w.k1[j] - w.k2[j])
+    # nodes the kernel holds have no velocity and no acceleration: they stay
+    next_fast = 0
+    for j in range(ROCKET_DOF):
+        y[j] += dt * y[ndof + j]
+    for i in range(kind.size):
+        if next_fast < fast_nodes.size and fast_nodes[next_fast] == i:
+            next_fast += 1
+            continue
+        j = ROCKET_DOF + 2 * i
+        y[j] += dt * y[ndof + j]
+        y[j + 1] += dt * y[ndof + j + 1]
     h = dt / substeps
     for _ in range(substeps):
-        for j in range(ndof, y.size):
-            y[j] += 0.5 * h * w.k2[j]
-        for j in range(ndof):  # nodes the kernel holds have no velocity and no acceleration: they stay
+        for i in fast_nodes:
+            j = ROCKET_DOF + 2 * i
+            y[ndof + j] += 0.5 * h * w.k2[ndof + j]
+            y[ndof + j + 1] += 0.5 * h * w.k2[ndof + j + 1]
             y[j] += h * y[ndof + j]
+            y[j + 1] += h * y[ndof + j + 1]
         fast_accelerations(model, y, kind, peak, w.k2, w.joint_force)
-        for j in range(ndof, y.size):
+        for i in fast_nodes:
+            j = ndof + ROCKET_DOF + 2 * i
             y[j] += 0.5 * h * w.k2[j]
+            y[j + 1] += 0.5 * h * w.k2[j + 1]
     evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
     for j in range(ndof, y.size):
         y[j] += 0.5 * dt * (w.k3[j] - w.k2[j])
@@ -352,6 +380,7 @@ def advance(
     """
     n = model.node_mass.size
     w = new_work(n, y.size)
+    fast_nodes = sub_stepped_nodes(model)
     stop_mode = int(settings[STOP_MODE])
     n_out = 0
     status[0] = RUNNING
@@ -389,7 +418,7 @@ def advance(
             rk4_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         elif integrator == VERLET:
             _add_power(energy, 0.5 * dt, w.power[0])
-            verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, latches, w)
+            verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, latches, w, fast_nodes)
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
