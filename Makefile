@@ -16,7 +16,7 @@ run: $(VENV)/.installed
 	$(VENV)/bin/rtns simulate --preset $(PRESET) --out $(OUT)
 
 test: $(VENV)/.installed
-	$(VENV)/bin/python -m pytest
+	$(VENV)/bin/python -m pytest -n auto
 
 bench: $(VENV)/.installed
 	$(VENV)/bin/python benchmarks/flight_cost.py
