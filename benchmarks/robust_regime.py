@@ -10,7 +10,11 @@ length (default 3, 4 and 6 m; the preset's own length is the preset as shipped, 
     and the ensemble means;
   - the nominal flight's change under dt/2 (flight time in ms, range and apex in %) and with every segment
     length halved (rtns.analysis.convergence.halved);
-  - the wall time of the variant's runs (summed over them; with --workers > 1 they overlap).
+  - the wall time of the variant's runs (summed over them; with --workers > 1 they overlap);
+  - what makes each span: a least-squares plane through the ensemble of each quantity against the four draws,
+    printed as the change per 1 % of thrust, per 0.1° of launch angle and per mm of launcher x and y, the span
+    that draw alone would give over the ensemble, and R² (near 1: the scatter is the draws' smooth effect;
+    well below: something else, a regime change or numerical noise, makes it).
 A variant PASSES when every flight (ensemble, nominal, dt/2, halved mesh) landed before --t-end without an error,
 each of the three spans is within the tests' span, and dt/2 and the halved mesh change the nominal flight within
 the convergence study's tolerances (rtns.analysis.convergence: 5 ms on times, 0.5 % on range and apex).
@@ -122,6 +126,30 @@ def changes(base: dict, other: dict) -> tuple[float | None, float | None, float 
     return (1e3 * (t1 - t0) if t0 is not None and t1 is not None else None), relative("range_m"), relative("apex_m")
 
 
+DRAW_UNITS = (("thrust", 0.01, "1 %"), ("angle", 0.1, "0.1°"), ("x", 1e-3, "mm"), ("y", 1e-3, "mm"))
+
+
+def sensitivities(draws: list[tuple[float, ...]], ensemble: list[dict]) -> list[str]:
+    """Lines describing the least-squares plane of each spanned quantity against the landed members' draws."""
+    members = [k for k, s in enumerate(ensemble) if landed(s)]
+    if len(members) < len(DRAW_UNITS) + 2:
+        return [f"    too few landed members ({len(members)}) to fit the draws' effects"]
+    inputs = np.array([draws[k] for k in members]) - np.array([1.0, 0.0, 0.0, 0.0])
+    design = np.column_stack([np.ones(len(members)), inputs])
+    reach = inputs.max(axis=0) - inputs.min(axis=0)
+    lines = []
+    for key in SPAN_KEYS:
+        values = np.array([ensemble[k][key] for k in members], dtype=float)
+        coefficients, *_ = np.linalg.lstsq(design, values, rcond=None)
+        residual = values - design @ coefficients
+        spread = np.sum((values - values.mean()) ** 2)
+        r2 = 1.0 - np.sum(residual**2) / spread if spread > 0 else float("nan")
+        parts = [f"{name} {c * unit:+.4f} per {label} (alone {abs(c) * r:.3f})"
+                 for (name, unit, label), c, r in zip(DRAW_UNITS, coefficients[1:], reach)]
+        lines.append(f"    {key:<14} " + ", ".join(parts) + f"; R² {r2:.3f}")
+    return lines
+
+
 def describe_failure(label: str, s: dict) -> str | None:
     if "error" in s:
         return f"    {label}: {s['error']}"
@@ -223,7 +251,7 @@ def main() -> None:
               f"{'range span m':>12} {'ok':>3} | {'mean Tf s':>9} {'mean apex m':>11} {'mean range m':>12} | "
               f"{'dt/2: Tf ms':>11} {'range %':>8} {'apex %':>8} | {'seg/2: Tf ms':>12} {'range %':>8} "
               f"{'apex %':>8} | {'wall s':>7}")
-    rows, verdicts, failures = [], [], []
+    rows, verdicts, failures, effects = [], [], [], []
     per_case = args.n + 2
     for i, ((label, _, _), nominal) in enumerate(zip(cases, nominals)):
         runs = flown[i * per_case:(i + 1) * per_case]
@@ -234,6 +262,7 @@ def main() -> None:
             if line is not None:
                 failures.append(line)
         good = [s for s in ensemble if landed(s)]
+        effects += [f"  {label}:"] + sensitivities(draws, ensemble)
         values = {key: [s[key] for s in good if s.get(key) is not None] for key in SPAN_KEYS}
         spans = {key: span(values[key]) for key in SPAN_KEYS}
         within = {key: spans[key] is not None and spans[key] <= spans_ref[key] for key in SPAN_KEYS}
@@ -261,6 +290,8 @@ def main() -> None:
         print("\n".join(failures))
     print(header)
     print("\n".join(rows))
+    print("what makes the spans (least-squares plane over the ensemble; 'alone': the span that draw alone gives):")
+    print("\n".join(effects))
     print(f"total elapsed {elapsed:.1f} s ({len(batch) + len(nominals)} runs, {args.workers} worker(s))")
     print("  ".join(verdicts))
 
