@@ -739,26 +739,27 @@ def test_ground_contact_moment_on_the_rocket_is_r_cross_f_at_the_end_that_slides
 LAMBDA, HOLD, V0, SEG = 0.5, 50.0, 20.0, 0.25
 
 
-def payout_config(*, zeta=0.0, dt=None, law="linear", damping_band_hz=None):
+def payout_config(*, zeta=0.0, dt=None, law="linear", damping_band_hz=None, holding_force=HOLD, rise=0.0,
+                  t_end=0.3):
     """A 1000 kg rocket coasting at 20 m/s (no gravity, no thrust) pulls an 8 m rope (λ = 0.5 kg/m, 0.25 m
     segments, EA = 1e5 N) out of a container whose mouth is one segment behind the tail, so every node enters
     the line at the line's speed (no initial snatch); a 0.5 m anchor section goes on to the fixing point.
-    Over 0.3 s the rocket pays out 6 m and slows by only 0.4 %."""
+    Over 0.3 s the rocket pays out 6 m and slows by only 0.4 %. ``rise``: the rocket's upward speed (m/s)."""
     ea = 1e5
     mouth_x = 0.75 - SEG  # the tail is at x = 1.0 − 0.25
-    numerics = dict(t_end_s=0.3, output_interval_s=1e-4, stop_at_landing=False)
+    numerics = dict(t_end_s=t_end, output_interval_s=1e-4, stop_at_landing=False)
     if dt is not None:
         numerics["dt_s"] = dt
     data = dict(
         model="full", name="payout",
         rocket=dict(mass_kg=1000.0, moment_of_inertia_kg_m2=1000.0, centroid_to_tail_m=0.25, launch_angle_deg=0.0,
-                    centroid_x_m=1.0, centroid_y_m=1.0, initial_velocity_x_mps=V0),
+                    centroid_x_m=1.0, centroid_y_m=1.0, initial_velocity_x_mps=V0, initial_velocity_y_mps=rise),
         environment=dict(gravity_mps2=0.0),
         mesh=dict(segment_length_m=SEG),
         sections=[section("rope", 8.0, LAMBDA, ea, tension_law={"kind": law}, damping_ratio=zeta,
                           damping_reference_frequency_hz=200.0, damping_band_hz=damping_band_hz),
                   section("anchor", 0.5, LAMBDA, ea, segment_length_m=0.5)],
-        stowage=dict(sections=["rope"], mouth_x_m=mouth_x, mouth_y_m=1.0, holding_force_N=HOLD),
+        stowage=dict(sections=["rope"], mouth_x_m=mouth_x, mouth_y_m=1.0, holding_force_N=holding_force),
         fixing_point=dict(x_m=mouth_x - 0.5, y_m=1.0),
         numerics=numerics,
     )
@@ -820,6 +821,33 @@ def test_payout_momentum_and_energy_balance(payout_run):
     e = energy_of(payout_run)
     assert e["payout_dissipated_J"] == pytest.approx(lost, rel=0.02)  # measured −0.6 % (the lag above)
     assert abs(e["residual_J"]) < 1e-3 * e["payout_dissipated_J"]
+
+
+def test_a_sideways_step_at_the_rocket_runs_into_the_paid_out_line_at_the_string_speed_and_not_to_the_mouth():
+    """The rocket rises at w0 = 0.5 m/s from t = 0 while it pays the rope out at V = 20 m/s against a holding
+    force of 5 N, so the line's tension is T = H + λV² (205 N). Relative to its material, a string carries a
+    transverse step at c = √(T/λ) = 20.2 m/s: at time t the line's height above the mouth is the ramp
+    w0·(t − σ/c) along the arc length σ from the tail. Relative to the mouth the step travels back at only
+    c − V = 0.2 m/s (the effective tension T − λV² = H is what resists bending a line that moves along
+    itself), so after 0.2 s, with 4 m of line out, the line leaving the mouth has not moved. A hold-back that
+    lacked the momentum flux λV² (T ≈ H: c = 3.2 m/s) would give a ramp six times steeper."""
+    w0, t_end = 0.5, 0.2
+    ds = rtns.simulate(payout_config(holding_force=5.0, rise=w0, t_end=t_end)).dataset
+    t = ds.time.values[-1]
+    rope = np.flatnonzero(ds.node_section.values == "rope")
+    released = ds.release_time.values[rope]
+    out = rope[(rope == 0) | (np.isfinite(released) & (released <= t))]  # the tail node and those paid out
+    x, y = ds.node_x.values[-1, out], ds.node_y.values[-1, out]
+    sigma = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    rise = y - 1.0  # the mouth's height
+    v = ds.rocket_vx.values[-1]
+    c = math.sqrt((5.0 + LAMBDA * v**2) / LAMBDA)
+    assert sigma[-1] > 0.9 * c * t  # the step has crossed nearly all the line that is out
+    ramp = sigma < 0.7 * c * t  # clear of the step's front, which the chain's dispersion smears
+    slope, at_tail = np.polyfit(sigma[ramp], rise[ramp], 1)
+    assert at_tail == pytest.approx(w0 * t, rel=0.01)
+    assert -w0 / slope == pytest.approx(c, rel=0.02)  # measured 20.21 against 20.20 m/s
+    assert abs(rise[-1]) < 0.05 * w0 * t  # the last node out, beside the mouth: 3 mm of the tail's 0.1 m
 
 
 def test_payout_element_carries_no_load_besides_the_hold_back():
