@@ -91,6 +91,7 @@ def make_model(config: SystemConfig, system: System) -> Model:
     ground = config.ground
     rail = config.launch_rail
     stow = config.stowage
+    sub_stepped = _sub_stepped(config, system)
     return Model(
         node_mass=system.node_mass,
         node_drag_area=system.node_drag_area,
@@ -131,7 +132,8 @@ def make_model(config: SystemConfig, system: System) -> Model:
         mouth=Mouth(stow.mouth_x_m, stow.mouth_y_m, stow.holding_force_N, system.mouth_tie_length,
                     stow.slip_speed_mps) if stow else Mouth(0.0, 0.0, 0.0, 0.0, 1.0),
         viscoelastic=bool(np.any(system.branch_stiffness > 0)),
-        sub_stepped=_sub_stepped(config, system),
+        sub_stepped=sub_stepped,
+        sub_stepped_nodes=np.flatnonzero(_ends(sub_stepped)),
         joint_stiffness=system.joint_stiffness,
         joint_damping=system.joint_damping,
         bending_springs=bool(np.any(system.joint_stiffness > 0)),
@@ -146,6 +148,14 @@ def _sub_stepped(config: SystemConfig, system: System) -> np.ndarray:
     if system.node_kind.size and system.node_kind[0] == kinds.ATTACHED:
         mask[0] = False
     return mask
+
+
+def _ends(elements: np.ndarray) -> np.ndarray:
+    """The node mask of the nodes at either end of ``elements`` (an element mask)."""
+    nodes = np.zeros(elements.size + 1, dtype=bool)
+    nodes[:-1] |= elements
+    nodes[1:] |= elements
+    return nodes
 
 
 def initial_state(system: System) -> np.ndarray:
@@ -209,10 +219,7 @@ def _retaining_span(system: System) -> np.ndarray:
 
 def _node_evaluations(config: SystemConfig, system: System, model: Model, step: StepChoice) -> tuple[int, int]:
     """Node evaluations of one step: (whole model, sub-steps of the sub-stepped sections' nodes)."""
-    fast = np.zeros(system.n_nodes, dtype=bool)  # the nodes at either end of a sub-stepped element
-    fast[:-1] |= model.sub_stepped
-    fast[1:] |= model.sub_stepped
-    sub = step.substeps * np.count_nonzero(fast) if step.substeps > 1 else 0
+    sub = step.substeps * model.sub_stepped_nodes.size if step.substeps > 1 else 0
     return EVALUATIONS_PER_STEP[config.numerics.integrator] * system.n_nodes, sub
 
 

@@ -88,6 +88,7 @@ Model = namedtuple(
         "mouth",  # Mouth (tie_length: the line out of it at t = 0)
         "viscoelastic",  # bool: any element has a branch (rtns.core.damping updates them after each step)
         "sub_stepped",  # (n-1,) bool: the element's elastic force is sub-stepped (rtns.core.integrators)
+        "sub_stepped_nodes",  # (ascending) the nodes at either end of a sub-stepped element: all the fast forces move
         "joint_stiffness",  # (n,) N·m: EI/l̄ of the bending spring at node i, between elements i-1 and i
         "joint_damping",  # (n,) N·m·s: c_b/l̄ of the bending dashpot there (rtns.physics.bending)
         "bending_springs",  # bool: any joint has a spring (explicit, in the kernels' forces)

@@ -290,19 +290,7 @@ def _add_power(energy, weight, power):
 
 
 @njit(cache=True)
-def sub_stepped_nodes(model):
-    """The nodes at either end of a sub-stepped element, in order: the only ones the fast forces move."""
-    n = model.node_mass.size
-    touched = np.zeros(n, dtype=np.bool_)
-    for e in range(n - 1):
-        if model.sub_stepped[e]:
-            touched[e] = True
-            touched[e + 1] = True
-    return np.nonzero(touched)[0]
-
-
-@njit(cache=True)
-def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w, fast_nodes):
+def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w):
     """Velocity Verlet with multiple time stepping (r-RESPA, Tuckerman et al. 1992) from y(t), whose
     derivative is already in w.k1: a half kick of the slow accelerations (all forces less the sub-stepped
     elements' elastic ones, rtns.core.equations.fast_accelerations), ``substeps`` velocity-Verlet steps of
@@ -311,8 +299,10 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, latches, w, fast_
     per step. Forces that depend on velocity (drag, the payout's hold-back) are evaluated with the velocities
     of the kick they enter, which is first order in their velocity dependence. The power terms are integrated
     by the trapezoidal rule between the states at the step's ends (`advance` closes each step with the power
-    of the next step's first evaluation). ``fast_nodes``: :func:`sub_stepped_nodes`; every other node and the
-    rocket feel no fast force, so their velocity is constant over the sub-steps and they drift once, by dt."""
+    of the next step's first evaluation). Only the nodes of sub-stepped elements (model.sub_stepped_nodes) take
+    the sub-steps: every other node and the rocket feel no fast force, so their velocity is constant over the
+    sub-steps and they drift once, by dt."""
+    fast_nodes = model.sub_stepped_nodes
     ndof = y.size // 2
     fast_accelerations(model, y, kind, peak, w.k2, w.joint_force)
     for j in range(ndof, y.size):
@@ -380,7 +370,6 @@ def advance(
     """
     n = model.node_mass.size
     w = new_work(n, y.size)
-    fast_nodes = sub_stepped_nodes(model)
     stop_mode = int(settings[STOP_MODE])
     n_out = 0
     status[0] = RUNNING
@@ -418,7 +407,7 @@ def advance(
             rk4_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         elif integrator == VERLET:
             _add_power(energy, 0.5 * dt, w.power[0])
-            verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, latches, w, fast_nodes)
+            verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, latches, w)
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if model.viscoelastic:
