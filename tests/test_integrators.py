@@ -175,12 +175,12 @@ def test_impulses_resonate_at_a_whole_period_and_extrapolated_slow_forces_do_not
     assert damped_default < 1e-3
 
 
-def test_prototype_steps_on_the_steel_resonance_cap():
-    """The shipped preset's damped steel (1 %) is capped at its whole period: at 0.075 m segments that lies
-    inside the step the net's finest graded segments allow (5.26e-5 s; with 0.15 m steel segments the net set
-    the step), so the cap sets it, aligned to the output (1 ms / 22 = 4.55e-5 s; capped at 0.9π, undamped, the
-    step would be 2.2 × shorter), with 5 sub-steps."""
-    from rtns.core.integrators import new_work
+def test_prototype_steps_at_half_the_limit_of_the_nets_finest_segments():
+    """The shipped preset's step: half of Verlet's limit on the net's finest graded segments, aligned to the
+    output (1 ms / 27 = 3.70e-5 s), inside the damped steel's resonance cap at its whole period (4.7e-5 s,
+    which set the step at 0.7 of the limit: there the 4 m wire-rope variant's dt/2 moved its flight by +5.5 ms,
+    docs/modelling-log.md, twelfth session), with 5 sub-steps."""
+    from rtns.core.integrators import BRANCHES_SUB_STEPPED_BELOW, new_work
     from rtns.core.stepping import stable_step
     from rtns.simulation import MTS_RESONANCE_DAMPED, choose_step, make_model
 
@@ -188,20 +188,21 @@ def test_prototype_steps_on_the_steel_resonance_cap():
     system = rtns.build_system(config)
     model = make_model(config, system)
     step = choose_step(config, system, model)
-    assert step.capped and "shortest period (wire_rope)" in step.rule
-    cap = MTS_RESONANCE_DAMPED * np.pi / model.sub_stepped_rate.max()
-    assert step.dt <= cap < step.dt * (1 + 1 / 22)  # the cap, aligned down to the output interval
-    assert step.dt < stable_step("verlet", config.numerics.safety_factor, step.rate_max)  # below the net's step
-    assert step.dt == pytest.approx(config.numerics.output_interval_s / 22, rel=1e-12)
+    assert not step.capped and "fastest rate (net)" in step.rule
+    rule = stable_step("verlet", config.numerics.safety_factor, step.rate_max)
+    assert step.dt <= rule < step.dt * (1 + 1 / 27)  # the net's step, aligned down to the output interval
+    assert step.dt == pytest.approx(config.numerics.output_interval_s / 27, rel=1e-12)
+    assert step.dt < MTS_RESONANCE_DAMPED * np.pi / model.sub_stepped_rate.max()
     assert step.substeps == 5
-    # at that step the transitions' branches (10 %) advance with their sub-steps (ω_e·dt up to 0.90π, their
-    # branches' stiffness counted); the steel's (1 %) once per step, by backward Euler, at this step (1.93π,
-    # past its first resonance) and at any other
+    # at that step the transitions' branches (10 %) advance with their sub-steps where ω_e·dt < π (all but
+    # the front transition's two finest graded segments, 1.29π); the steel's (1 %) once per step, by backward
+    # Euler (1.57π, past its first resonance)
     transitions = model.sub_stepped & np.isin(system.element_section, ["front_transition", "back_transition"])
+    rate_dt = model.sub_stepped_rate * step.dt
     inside = new_work(model, 1, step.dt, step.substeps).in_sub_steps
-    np.testing.assert_array_equal(inside, transitions)
-    assert 0.85 * np.pi < (model.sub_stepped_rate * step.dt)[inside].max() <= np.pi
+    np.testing.assert_array_equal(inside, transitions & (rate_dt < BRANCHES_SUB_STEPPED_BELOW * np.pi))
+    assert transitions.sum() - inside.sum() == 2
     steel = model.sub_stepped & (system.element_section == "wire_rope")
-    assert (model.sub_stepped_rate * step.dt)[steel].max() > np.pi
+    assert rate_dt[steel].max() > np.pi
     np.testing.assert_array_equal(new_work(model, 1, step.dt / 8, step.substeps).in_sub_steps, transitions)
 

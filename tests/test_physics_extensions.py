@@ -914,6 +914,36 @@ def test_a_stowed_bar_enters_at_rest_and_momentum_is_conserved(levels):
     assert v_bar[later, 0].mean() == pytest.approx(ds.rocket_vx.values[later].mean(), rel=0.05)
 
 
+def test_a_bar_leaves_the_pile_when_the_line_reaches_it_wherever_the_step_falls():
+    """The payout rule is checked at the steps, so the line reaches a bar up to a step before the bar is
+    released. Released where it would be had it left the pile on time (its belt already stretched by the
+    line's advance since), the first bar's snatch does not depend on where the step falls: its release time
+    and its motion over the 5 ms after agree at three steps. Put out at the hold-back's stretch instead, as if
+    it had left at the step, the bar started its snatch up to a step late: release times 11 and 20 µs apart
+    (a third and six tenths of the step) and its position by 0.22 and 0.39 mm."""
+    def run(dt=None):
+        data = payout_with_bars_config(levels=3).model_dump(mode="json")
+        for s in data["sections"]:
+            s["damping_ratio"] = 0.1  # as the prototype's belts: an undamped line rings at every entry
+        if dt is not None:
+            data["numerics"]["dt_s"] = dt
+        return rtns.simulate(rtns.load_config(data))
+
+    first = run()
+    reference, dt = first.dataset, first.summary()["dt_s"]
+    bar = int(np.flatnonzero(reference.node_is_bar.values)[0])
+    entered = reference.release_time.values[bar]
+    t = reference.time.values
+    after = (t > entered) & (t < entered + 5e-3)
+    for fraction in (0.37, 0.1):
+        ds = run(dt * fraction).dataset
+        # measured 0.014 and 0.017 µs (the step 33 µs)
+        assert ds.release_time.values[bar] == pytest.approx(entered, abs=0.05 * dt)
+        # measured 0.016 and 0.027 mm, against the 0.67 mm the line advances in a step
+        gap = np.abs(ds.node_x.values[after, bar] - reference.node_x.values[after, bar]).max()
+        assert gap < 0.1 * V0 * dt
+
+
 def test_sub_stepping_the_graded_segments_lengthens_the_step_and_keeps_the_bars_snatches():
     """numerics.sub_step_bar_grading: Verlet sub-steps exactly the segments graded towards the bars, so the
     finest of them (L/8) no longer set the step; the bars leave the pile and are snatched as with every segment

@@ -96,10 +96,10 @@ def _flight_time(config) -> float:
 def test_the_4_m_wire_rope_variant_passes_one_mesh_halving():
     """The tow's slack re-snatch after the first bar's snatch depends on the wire rope's shape at the scale of
     a segment: at 0.15 m segments one halving of every segment (and so of the rule's step) moved the 4 m
-    variant's flight by -18.7 ms; at the shipped 0.075 m by -0.1 ms (benchmarks/robust_regime.py checks 5 ms).
-    That is a mesh change of -4.8 ms and a step change of +4.7 ms together: at one fine step (dt/8) the mesh
-    alone moves it by -0.6 ms, and the step's first-order error is open (docs/modelling-log.md, tenth
-    session). The check guards the halving as the robust regime runs it."""
+    variant's flight by -18.7 ms; at the shipped 0.075 m by -0.8 ms (benchmarks/robust_regime.py checks 5 ms).
+    The step's own error there is of order 1.5: dt/2 moves it by +3.4 ms at the shipped half of the net's limit,
+    by +5.5 ms at 0.7 of it (docs/modelling-log.md, tenth and twelfth sessions). The check guards the halving
+    as the robust regime runs it."""
     from rtns.analysis.convergence import halved
 
     config = rtns.load_config(preset="prototype", overrides=["sections.wire_rope.length_m=4.0"])
@@ -110,7 +110,8 @@ def test_the_4_m_wire_rope_variant_passes_one_mesh_halving():
 def test_the_6_m_wire_rope_variant_converges_in_the_step():
     """Impulses at the step's ends (r-RESPA) rang the steel's light nodes with the payout's hold-back and the
     strap's pull: dt/2 moved the 6 m variant's flight by +5.2 ms at 0.075 m segments (+3.3 ms at 0.15 m);
-    with the slow forces extrapolated through the sub-steps, by -0.2 ms."""
+    with the slow forces extrapolated through the sub-steps, by -0.2 ms (-1.7 ms at the twelfth session's
+    shorter step and finer front transition)."""
     config = rtns.load_config(preset="prototype", overrides=["sections.wire_rope.length_m=6.0"])
     base = rtns.simulate(config).summary()
     half = rtns.load_config(preset="prototype", overrides=["sections.wire_rope.length_m=6.0",

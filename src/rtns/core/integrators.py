@@ -82,10 +82,18 @@ def project_tow_point(model, y):
 
 @njit(cache=True)
 def pay_out(model, t, y, kind, peak, release_time, energy):
-    """Release the first stowed node once the free line reaches it. It enters moving with the line's speed
-    away from the mouth, and so far from the last free node that their element already carries the
-    hold-back the last free node felt (rtns.core.equations.hold_back): the force along the line is continuous
-    through the release, and the new node starts in balance instead of ringing the line with a jolt.
+    """Release the first stowed node once the free line reaches it: when the last free node is so far from it
+    that their element carries the hold-back that node feels (rtns.core.equations.hold_back), so that the
+    force along the line is continuous through the release and plain line starts in balance instead of
+    ringing the line with a jolt. It enters at its share of the line's speed away from the mouth
+    (``model.entry_speed_fraction``: 1 for plain line; a supporting bar's belt share alone).
+
+    The rule is checked at the steps, so the line reached the node up to a step before. Since then the last
+    free node has moved on by the overshoot δ = d − l (d its distance to the mouth, l the loaded length) and
+    the new node, had it left on time, by the fraction f of it: it is put f·δ out of the mouth, its element
+    stretched by (1 − f)·δ beyond l, and its release time is t − δ/v. Put at l, as if it had left at the step,
+    a bar (f ≈ 0) started its snatch up to a step late, an error of first order in the step that moved the
+    flight by up to 1.5 ms under a 17 µm shift of the launcher (docs/modelling-log.md, twelfth session).
     Returns True if any entered."""
     ndof = y.size // 2
     entered = False
@@ -105,10 +113,14 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
         length = model.rest_length[e] * (1.0 + strain)
         if d < length:
             continue
+        fraction = model.entry_speed_fraction[e + 1]
+        overshoot = d - length
+        length += (1.0 - fraction) * overshoot
+        strain += (1.0 - fraction) * overshoot / model.rest_length[e]
         mouth_y = y[b + 1]
         y[b] = y[a] - length * wx
         y[b + 1] = y[a + 1] - length * wy
-        entry_speed = speed * model.entry_speed_fraction[e + 1]
+        entry_speed = speed * fraction
         y[ndof + b] = entry_speed * wx
         y[ndof + b + 1] = entry_speed * wy
         peak[e] = max(peak[e], strain)
@@ -118,7 +130,7 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
             model.law_id[e], params, model.axial_stiffness[e], model.rest_length[e], strain
         )
         kind[e + 1] = FREE
-        release_time[e + 1] = t
+        release_time[e + 1] = t - overshoot / speed if speed > 0.0 else t
         entered = True
     return entered
 
