@@ -97,9 +97,9 @@ def test_the_4_m_wire_rope_variant_passes_one_mesh_halving():
     """The tow's slack re-snatch after the first bar's snatch depends on the wire rope's shape at the scale of
     a segment: at 0.15 m segments one halving of every segment (and so of the rule's step) moved the 4 m
     variant's flight by -18.7 ms; at the shipped 0.075 m by -0.8 ms (benchmarks/robust_regime.py checks 5 ms).
-    The step's own error there is of order 1.5: dt/2 moves it by +3.4 ms at the shipped half of the net's limit,
-    by +5.5 ms at 0.7 of it (docs/modelling-log.md, tenth and twelfth sessions). The check guards the halving
-    as the robust regime runs it."""
+    The step's own error there is of first order at best: dt/2 moves it by +3.4 ms at the shipped half of the
+    net's limit (then +2.7, +1.4 ms), by +5.5 ms at 0.7 of it (docs/modelling-log.md, tenth and twelfth
+    sessions). The check guards the halving as the robust regime runs it."""
     from rtns.analysis.convergence import halved
 
     config = rtns.load_config(preset="prototype", overrides=["sections.wire_rope.length_m=4.0"])
