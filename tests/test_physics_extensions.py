@@ -24,8 +24,8 @@ from rtns.core import integrators, kinds
 from rtns.core.equations import N_LATCHES, N_POWER, P_AERO, P_DAMPING, P_ELASTIC, ROCKET_DOF, Mouth, element_forces
 from rtns.physics.aerodynamics import line_drag, quadratic_drag, rocket_aerodynamics, wind_at
 from rtns.physics.ground import ground_force
-from rtns.physics.tension import (LINEAR, MEMORY, PAPER_HYSTERESIS, law_arrays, loss_factor, maxwell_branch,
-                                  relaxation_spectrum, stored_energy, tension)
+from rtns.physics.tension import (LINEAR, MEMORY, PAPER_HYSTERESIS, energy_at_peak, law_arrays, loss_factor,
+                                  maxwell_branch, relaxation_spectrum, stored_energy, tension)
 from rtns.simulation import initial_state, make_model
 from chains import lone_rocket, numerics, rocket
 
@@ -268,6 +268,46 @@ def test_memory_law_stored_energy_is_the_area_under_the_unloading_curve():
     np.testing.assert_allclose(lin, 0.5 * EA * 0.02**2 * 0.5, rtol=1e-14)
 
 
+@pytest.mark.parametrize("rounding", [0.1, 0.3, 0.6])
+def test_memory_law_with_a_rounded_tip_leaves_the_peak_along_the_backbone(rounding):
+    """tension_law.tip_rounding = w: below the peak the law blends from the backbone into the unloading curve
+    over (1 − w)·ε_p … ε_p, so its slope just below a peak is the backbone's (C¹; the pointed tip, w = 0, has
+    f'(1)·T_b(ε_p)/ε_p there, 1.3 × the toe's slope inside the toe and up to 2.2 × EA beyond it), equal to the
+    pointed law below (1 − w)·ε_p, Figure 6's tenth at a third of the strain kept, and always between the
+    unloading curve and the backbone; the energy it gives back is the area under it."""
+    rounded = tuple(float(v) for v in law_arrays(MemoryLaw(toe_strain=TOE, tip_rounding=rounding))[1])
+    pointed = memory_params(TOE)
+    h = 1e-9
+    for peak in (0.004, TOE, 0.03, 0.06):
+        t_peak = float(backbone_closed(EA, TOE, peak))
+        backbone_slope = EA * min(peak / TOE, 1.0)
+
+        def slope_below(p):
+            return (t_peak - tension(MEMORY, p, EA, peak - h, -1.0, peak)) / h
+
+        assert slope_below(rounded) == pytest.approx(backbone_slope, rel=1e-4)
+        assert slope_below(pointed) > 1.05 * backbone_slope
+        assert tension(MEMORY, rounded, EA, peak / 3, -1.0, peak) / t_peak == pytest.approx(0.1, rel=1e-12)
+        eps = np.linspace(0.0, peak, 301)
+        r_force = np.array([tension(MEMORY, rounded, EA, e, -1.0, peak) for e in eps])
+        p_force = np.array([tension(MEMORY, pointed, EA, e, -1.0, peak) for e in eps])
+        below = eps <= (1.0 - rounding) * peak
+        np.testing.assert_array_equal(r_force[below], p_force[below])
+        assert np.all(r_force >= p_force - 1e-9) and np.all(r_force <= backbone_closed(EA, TOE, eps) + 1e-9)
+        assert np.all(np.diff(r_force) >= 0.0)
+        # the stored energy, at and below the peak, against quadrature of the kernel's own tension
+        for strain in (peak, (1.0 - 0.5 * rounding) * peak, 0.5 * peak):
+            numeric = scipy.integrate.quad(lambda e: tension(MEMORY, rounded, EA, e, -1.0, peak), 0.0, strain,
+                                           points=[TOE] if TOE < strain else None, limit=200, epsabs=0.0,
+                                           epsrel=1e-12)[0]
+            stored = stored_energy(np.array([MEMORY]), np.array([rounded]), np.array([EA]), np.array([0.5]),
+                                   np.array([strain]), np.array([peak]))[0]
+            assert stored == pytest.approx(0.5 * numeric, rel=1e-9)
+        assert energy_at_peak(MEMORY, rounded, EA, 0.5, peak) == pytest.approx(
+            stored_energy(np.array([MEMORY]), np.array([rounded]), np.array([EA]), np.array([0.5]),
+                          np.array([peak]), np.array([peak]))[0], rel=1e-12)
+
+
 def rocket_on_one_element(law: dict, *, zeta=0.0, f_ref=10.0, f_sys=10.0, strain_static=0.01, t_end=0.5,
                           rocket_mass=10.0, length=1.0, density=0.1, damping_band_hz=None):
     """A rocket, no gravity, towing one element from its tail to a fixing point straight behind: along the
@@ -290,15 +330,21 @@ def rocket_on_one_element(law: dict, *, zeta=0.0, f_ref=10.0, f_sys=10.0, strain
     return rtns.load_config(data), ea
 
 
-def test_memory_law_run_books_the_cycle_area_as_hysteresis():
+@pytest.mark.parametrize("rounding", [0.0, 0.3])
+def test_memory_law_run_books_the_cycle_area_as_hysteresis(rounding):
     # step load on the one-element oscillator: the first stretch follows the backbone to a peak ε_p, every
     # later swing stays on the elastic unloading curve, so the run dissipates exactly l0·[∫T_b − T_b εp ∫f]
-    cfg, ea = rocket_on_one_element({"kind": "memory", "toe_strain": 0.01}, strain_static=0.02)
+    # (with a rounded tip, the area under its rounded curve instead of T_b εp ∫f)
+    cfg, ea = rocket_on_one_element({"kind": "memory", "toe_strain": 0.01, "tip_rounding": rounding},
+                                    strain_static=0.02)
     result = rtns.simulate(cfg)
     ds = result.dataset
     strain = (ds.rocket_x.values - ds.rocket_x.values[0]) / 1.0
     peak = float(strain.max())  # sampled every 0.1 ms, ω = 63 /s: the sampled peak is low by ~(ωΔt)²/2 = 2e-5
-    expected = 1.0 * cycle_dissipation(ea, 0.01, A_FIG6, peak)
+    row = tuple(float(v) for v in law_arrays(MemoryLaw(toe_strain=0.01, tip_rounding=rounding))[1])
+    expected = 1.0 * (backbone_integral(ea, 0.01, peak) - energy_at_peak(MEMORY, row, ea, 1.0, peak))
+    if rounding == 0.0:
+        assert expected == pytest.approx(cycle_dissipation(ea, 0.01, A_FIG6, peak), rel=1e-12)
     e = energy_of(result)
     assert e["hysteresis_dissipated_J"] == pytest.approx(expected, rel=1e-3)
     assert abs(e["residual_fraction_of_thrust_work"]) < 1e-6  # RK4 at 1e-4 s on a 0.1 s period

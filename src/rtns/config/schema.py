@@ -67,6 +67,11 @@ class MemoryLaw(Strict):
         0.1, gt=0, lt=1 / 3,
         description="fraction of the peak stress left at a third of the peak strain on unloading (Figure 6: 1/10)",
     )
+    tip_rounding: float = Field(
+        0.0, ge=0, le=0.6,
+        description="fraction of the peak strain below the peak over which unloading leaves the backbone smoothly "
+        "before it follows the unloading curve (0: a pointed tip, the unloading curve from the peak itself)",
+    )
 
 
 TensionLaw = Annotated[Union[LinearLaw, PaperHysteresisLaw, MemoryLaw], Field(discriminator="kind")]

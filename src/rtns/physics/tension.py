@@ -21,7 +21,14 @@ Laws:
   by the stress ratio ρ left at a third of the peak strain, f(1/3) = ρ: a = (9ρ − 1)/(1 − 3ρ); ρ = 1/10,
   the paper's Figure 6 after cycling, gives a = −1/7. (A power law r^n with n = ln 10/ln 3 fits the same
   point; the rational form costs a division instead of a pow(), a third of a full step's time.) Each new
-  peak dissipates the area between the two curves.
+  peak dissipates the area between the two curves. With a tip rounding w > 0 the unloading leaves the peak
+  along the backbone: for ε_p·(1 − w) < ε < ε_p the tension is T_u + S(ξ)·(T_b(ε) − T_u), ξ = (ε/ε_p − 1 + w)/w,
+  S = 3ξ² − 2ξ³, so the law is C¹ at the peak and equal to the pointed one below (1 − w)·ε_p (Figure 6's point
+  at a third of the peak strain is kept for w < 2/3). At the pointed tip the unloading tangent, f'(1)·T_b/ε_p
+  (1.8 EA at the prototype net's strains), differs from the backbone's EA: every small oscillation about a
+  peak switches between them within a step, which kept Verlet's error of the 4 m wire-rope variant at first
+  order in the step; rounded over w = 0.3 its series was of second order (docs/modelling-log.md, twelfth
+  session). w is not measured: a test's loops from several peaks at the flight's rates would give it.
 
 Material damping is a viscoelastic (Maxwell) branch in parallel with the law, a spring k·EA in series with
 a dashpot of relaxation time τ — with the elastic law, the standard linear solid. Its force T_b obeys
@@ -73,6 +80,7 @@ def law_arrays(law) -> tuple[int, np.ndarray]:
         ratio = law.unloading_stress_ratio
         params[0] = law.toe_strain
         params[1] = (9.0 * ratio - 1.0) / (1.0 - 3.0 * ratio)  # a of f(r) = (1 + a) r² / (1 + a r)
+        params[2] = law.tip_rounding
         return MEMORY, params
     raise ValueError(f"unknown tension law {law.kind!r}")
 
@@ -150,7 +158,12 @@ def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
             return backbone(params, axial_stiffness, strain)
         r = strain / peak_strain
         a = params[1]
-        return backbone(params, axial_stiffness, peak_strain) * (1.0 + a) * r * r / (1.0 + a * r)
+        unloading = backbone(params, axial_stiffness, peak_strain) * (1.0 + a) * r * r / (1.0 + a * r)
+        rounding = params[2]
+        if r > 1.0 - rounding:
+            xi = (r - 1.0 + rounding) / rounding
+            unloading += xi * xi * (3.0 - 2.0 * xi) * (backbone(params, axial_stiffness, strain) - unloading)
+        return unloading
     # written without early returns: strains hover around zero in slack spans, and unpredictable branches
     # cost more than the arithmetic
     force = axial_stiffness * max(strain, 0.0)
@@ -181,6 +194,30 @@ def unloading_area(r, a):
     return (0.5 * x * x - x + np.log1p(x)) / a**3
 
 
+_GAUSS_POINTS, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+
+@njit(cache=True)
+def tip_area(params, axial_stiffness, strain, peak_strain):
+    """∫ S(ξ)·(T_b(s) − T_u(s)) ds from (1 − w)·ε_p to ε (N, per unit rest length): what a rounded tip adds
+    to the area under the unloading curve up to the strain ε ≤ ε_p (8-point Gauss–Legendre; 0 for w = 0)."""
+    rounding = params[2]
+    start = (1.0 - rounding) * peak_strain
+    if rounding <= 0.0 or strain <= start:
+        return 0.0
+    a = params[1]
+    t_peak = backbone(params, axial_stiffness, peak_strain)
+    half = 0.5 * (strain - start)
+    total = 0.0
+    for k in range(_GAUSS_POINTS.size):
+        s = start + half * (1.0 + _GAUSS_POINTS[k])
+        r = s / peak_strain
+        unloading = t_peak * (1.0 + a) * r * r / (1.0 + a * r)
+        xi = (r - 1.0 + rounding) / rounding
+        total += _GAUSS_WEIGHTS[k] * xi * xi * (3.0 - 2.0 * xi) * (backbone(params, axial_stiffness, s) - unloading)
+    return half * total
+
+
 @njit(cache=True)
 def energy_at_peak(law_id, params, axial_stiffness, rest_length, strain):
     """:func:`stored_energy` of one element whose present strain is its peak."""
@@ -188,7 +225,8 @@ def energy_at_peak(law_id, params, axial_stiffness, rest_length, strain):
         return 0.0
     if law_id == MEMORY:
         a = params[1]
-        return rest_length * backbone(params, axial_stiffness, strain) * strain * (1.0 + a) * unloading_area(1.0, a)
+        pointed = backbone(params, axial_stiffness, strain) * strain * (1.0 + a) * unloading_area(1.0, a)
+        return rest_length * (pointed + tip_area(params, axial_stiffness, strain, strain))
     return 0.5 * axial_stiffness * strain * strain * rest_length
 
 
@@ -228,7 +266,8 @@ def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_str
 
     Linear and eq. (41): ½·EA·ε²·l0 (the loading branch; eq. 41's unloading returns less, which the energy
     account books as hysteresis). Memory law: the area under the current unloading curve,
-    l0·T_b(ε_p)·ε_p·(1 + a)·∫0^(ε/ε_p) s²/(1 + a s) ds, with ε_p the peak including the present strain.
+    l0·T_b(ε_p)·ε_p·(1 + a)·∫0^(ε/ε_p) s²/(1 + a s) ds, with ε_p the peak including the present strain, plus
+    what a rounded tip adds (:func:`tip_area`).
     """
     strain = np.maximum(np.asarray(strain, float), 0.0)
     energy = 0.5 * axial_stiffness * strain**2 * rest_length
@@ -241,5 +280,6 @@ def stored_energy(law_id, params, axial_stiffness, rest_length, strain, peak_str
         t_peak, _ = loading_tension(peak, ea, toe)
         ratio = np.divide(eps, peak, out=np.zeros_like(eps), where=peak > 0)
         area = np.array([unloading_area(r, ak) for r, ak in zip(ratio, a)])
-        energy[memory] = rest_length[memory] * t_peak * peak * (1.0 + a) * area
+        tip = np.array([tip_area(row, e, x, pk) for row, e, x, pk in zip(p, ea, eps, peak)])
+        energy[memory] = rest_length[memory] * (t_peak * peak * (1.0 + a) * area + tip)
     return energy
