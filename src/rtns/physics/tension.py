@@ -26,9 +26,10 @@ Laws:
   S = 3ξ² − 2ξ³, so the law is C¹ at the peak and equal to the pointed one below (1 − w)·ε_p (Figure 6's point
   at a third of the peak strain is kept for w < 2/3). At the pointed tip the unloading tangent, f'(1)·T_b/ε_p
   (1.8 EA at the prototype net's strains), differs from the backbone's EA: every small oscillation about a
-  peak switches between them within a step, which kept Verlet's error of the 4 m wire-rope variant at first
-  order in the step; rounded over w = 0.3 its series was of second order (docs/modelling-log.md, twelfth
-  session). w is not measured: a test's loops from several peaks at the flight's rates would give it.
+  peak switches between them within a step; with linear belts the 4 m wire-rope variant's step series
+  converges at once, with this law at first order, and rounded over w = 0.3 it dropped by four, over 0.1,
+  0.2 and 0.5 not (docs/modelling-log.md, twelfth session). w is not measured: a test's loops from several
+  peaks at the flight's rates would give it.
 
 Material damping is a viscoelastic (Maxwell) branch in parallel with the law, a spring k·EA in series with
 a dashpot of relaxation time τ — with the elastic law, the standard linear solid. Its force T_b obeys
