@@ -145,6 +145,24 @@ def backbone(params, axial_stiffness, strain):
 
 
 @njit(cache=True, inline="always")
+def unloading_curve(params, axial_stiffness, r, peak_strain):
+    """The memory law's pointed unloading curve T_b(ε_p)·f(r) at r = ε/ε_p, f(r) = (1 + a)·r²/(1 + a·r)."""
+    a = params[1]
+    return backbone(params, axial_stiffness, peak_strain) * (1.0 + a) * r * r / (1.0 + a * r)
+
+
+@njit(cache=True, inline="always")
+def tip_excess(params, axial_stiffness, strain, r, unloading):
+    """What a rounded tip adds to the unloading curve's tension ``unloading`` at ε = r·ε_p: S(ξ)·(T_b(ε) − T_u),
+    S = 3ξ² − 2ξ³, ξ = (r − 1 + w)/w, for r > 1 − w; 0 below and for a pointed tip (w = 0)."""
+    rounding = params[2]
+    if r <= 1.0 - rounding:
+        return 0.0
+    xi = (r - 1.0 + rounding) / rounding
+    return xi * xi * (3.0 - 2.0 * xi) * (backbone(params, axial_stiffness, strain) - unloading)
+
+
+@njit(cache=True, inline="always")
 def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
     """Elastic tension (N) of one element.
 
@@ -158,13 +176,8 @@ def tension(law_id, params, axial_stiffness, strain, strain_rate, peak_strain):
         if strain >= peak_strain:
             return backbone(params, axial_stiffness, strain)
         r = strain / peak_strain
-        a = params[1]
-        unloading = backbone(params, axial_stiffness, peak_strain) * (1.0 + a) * r * r / (1.0 + a * r)
-        rounding = params[2]
-        if r > 1.0 - rounding:
-            xi = (r - 1.0 + rounding) / rounding
-            unloading += xi * xi * (3.0 - 2.0 * xi) * (backbone(params, axial_stiffness, strain) - unloading)
-        return unloading
+        unloading = unloading_curve(params, axial_stiffness, r, peak_strain)
+        return unloading + tip_excess(params, axial_stiffness, strain, r, unloading)
     # written without early returns: strains hover around zero in slack spans, and unpredictable branches
     # cost more than the arithmetic
     force = axial_stiffness * max(strain, 0.0)
@@ -200,22 +213,18 @@ _GAUSS_POINTS, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
 @njit(cache=True)
 def tip_area(params, axial_stiffness, strain, peak_strain):
-    """∫ S(ξ)·(T_b(s) − T_u(s)) ds from (1 − w)·ε_p to ε (N, per unit rest length): what a rounded tip adds
-    to the area under the unloading curve up to the strain ε ≤ ε_p (8-point Gauss–Legendre; 0 for w = 0)."""
-    rounding = params[2]
-    start = (1.0 - rounding) * peak_strain
-    if rounding <= 0.0 or strain <= start:
+    """∫ :func:`tip_excess` ds from (1 − w)·ε_p to ε (N, per unit rest length): what a rounded tip adds to the
+    area under the unloading curve up to the strain ε ≤ ε_p (8-point Gauss–Legendre; 0 for w = 0)."""
+    start = (1.0 - params[2]) * peak_strain
+    if params[2] <= 0.0 or strain <= start:
         return 0.0
-    a = params[1]
-    t_peak = backbone(params, axial_stiffness, peak_strain)
     half = 0.5 * (strain - start)
     total = 0.0
     for k in range(_GAUSS_POINTS.size):
         s = start + half * (1.0 + _GAUSS_POINTS[k])
         r = s / peak_strain
-        unloading = t_peak * (1.0 + a) * r * r / (1.0 + a * r)
-        xi = (r - 1.0 + rounding) / rounding
-        total += _GAUSS_WEIGHTS[k] * xi * xi * (3.0 - 2.0 * xi) * (backbone(params, axial_stiffness, s) - unloading)
+        total += _GAUSS_WEIGHTS[k] * tip_excess(params, axial_stiffness, s, r,
+                                                unloading_curve(params, axial_stiffness, r, peak_strain))
     return half * total
 
 
