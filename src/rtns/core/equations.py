@@ -184,12 +184,14 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, 
         dy = pos[e + 1, 1] - pos[e, 1]
         length = np.sqrt(dx * dx + dy * dy)
         l0 = model.rest_length[e]
-        strain = (length - l0) / l0
+        inverse_l0 = 1.0 / l0
+        strain = (length - l0) * inverse_l0
         element_strain[e] = strain
         if length <= 1e-9 * l0:  # folded onto itself: no direction, no force
             element_tension[e] = 0.0
             continue
-        ux, uy = dx / length, dy / length
+        inverse_length = 1.0 / length
+        ux, uy = dx * inverse_length, dy * inverse_length
         dvx, dvy = vel[e + 1, 0] - vel[e, 0], vel[e + 1, 1] - vel[e, 1]
         ldot = dvx * ux + dvy * uy
         leaving = leaves_mouth(kind, e)
@@ -209,7 +211,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, 
                 t_el = min(tension(model.law_id[e], params, ea, (length - tie) / tie, ldot / tie, 0.0),
                            model.mouth.holding_force)
             else:
-                t_el = tension(model.law_id[e], params, ea, strain, ldot / l0, peak[e])
+                t_el = tension(model.law_id[e], params, ea, strain, ldot * inverse_l0, peak[e])
             t = t_el
             if strain > 0.0:
                 t = max(0.0, t_el + branch[e])

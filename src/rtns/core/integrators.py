@@ -293,7 +293,7 @@ Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "pow
                            "stage", "diag", "upper", "rhs", "unit", "relaxing", "joint_force", "joint_rows",
                            "joint_gradient", "step_tension", "lengths", "decay", "gain", "in_sub_steps",
                            "sub_step_work", "last_tension", "work", "sub_stepped_elements", "relax",
-                           "inverse_compliance", "inverse_mass"])
+                           "inverse_compliance", "inverse_mass", "opening_kick", "drift", "closing_correction"])
 
 
 @njit(cache=True)
@@ -325,12 +325,21 @@ def new_work(model, size, dt=0.0, substeps=0):
     for i in range(n):
         if model.node_mass[i] > 0.0:
             inverse_mass[i] = 1.0 / model.node_mass[i]
+    # Verlet's weights on each coordinate (verlet_step): of a_s(t) in the opening half kick and of the drift
+    # (the fast nodes take a_s(t) in their sub-steps instead where it is held, and drift there), and of
+    # a_s(t) taken back in the closing kick (the fast nodes' held part)
+    held = 1.0 if model.slow_forces_extrapolated else 0.0
+    ndof = ROCKET_DOF + 2 * n
+    opening_kick, drift, closing_correction = np.ones(ndof), np.ones(ndof), np.zeros(ndof)
+    for i in model.sub_stepped_nodes:
+        for j in (ROCKET_DOF + 2 * i, ROCKET_DOF + 2 * i + 1):
+            opening_kick[j], drift[j], closing_correction[j] = 1.0 - held, 0.0, held
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
                 np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty(m),
                 np.empty((n, 2)), np.empty((n, 4)), np.empty((n, 4)), np.empty(m), np.empty(m), decay, gain,
                 in_sub_steps, sub_step_work, np.zeros((m, 2)), np.zeros(2), np.flatnonzero(model.sub_stepped), relax,
-                inverse_compliance, inverse_mass)
+                inverse_compliance, inverse_mass, opening_kick, drift, closing_correction)
 
 
 @njit(cache=True)
@@ -411,25 +420,12 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
     fast_accelerations(model, w.sub_stepped_elements, y, kind, peak, branch, parts, w.lengths, w.decay, w.gain,
                        w.inverse_mass, w.in_sub_steps, w.last_tension, w.work, False, w.k2, w.joint_force,
                        w.step_tension, 0.5 * weight)
-    slow = w.k4
-    for j in range(ndof, y.size):
-        slow[j] = w.k1[j] - w.k2[j]
+    slow, k1, k2, opening, drift = w.k4, w.k1, w.k2, w.opening_kick, w.drift
     # nodes the kernel holds have no velocity and no acceleration: they stay
-    for j in range(ROCKET_DOF):
-        y[ndof + j] += 0.5 * dt * slow[ndof + j]
-        y[j] += dt * y[ndof + j]
-    next_fast = 0
-    for i in range(kind.size):
-        j = ROCKET_DOF + 2 * i
-        if next_fast < fast_nodes.size and fast_nodes[next_fast] == i:
-            next_fast += 1
-            y[ndof + j] += (1.0 - held) * 0.5 * dt * slow[ndof + j]
-            y[ndof + j + 1] += (1.0 - held) * 0.5 * dt * slow[ndof + j + 1]
-            continue
-        y[ndof + j] += 0.5 * dt * slow[ndof + j]
-        y[ndof + j + 1] += 0.5 * dt * slow[ndof + j + 1]
-        y[j] += dt * y[ndof + j]
-        y[j + 1] += dt * y[ndof + j + 1]
+    for j in range(ndof):
+        slow[ndof + j] = k1[ndof + j] - k2[ndof + j]
+        y[ndof + j] += 0.5 * dt * opening[j] * slow[ndof + j]
+        y[j] += dt * drift[j] * y[ndof + j]
     h = dt / substeps
     for sub in range(substeps):
         for i in fast_nodes:
@@ -446,12 +442,9 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
             y[j] += 0.5 * h * (w.k2[j] + held * slow[j])
             y[j + 1] += 0.5 * h * (w.k2[j + 1] + held * slow[j + 1])
     evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
-    for j in range(ndof, y.size):
-        y[j] += 0.5 * dt * (w.k3[j] - w.k2[j])
-    for i in fast_nodes:
-        j = ndof + ROCKET_DOF + 2 * i
-        y[j] -= held * 0.5 * dt * slow[j]
-        y[j + 1] -= held * 0.5 * dt * slow[j + 1]
+    k3, closing = w.k3, w.closing_correction
+    for j in range(ndof):
+        y[ndof + j] += 0.5 * dt * (k3[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j])
     energy[P_ELASTIC] += w.work[0]
     energy[P_DAMPING] -= w.work[1]
 

@@ -82,6 +82,7 @@ def law_arrays(law) -> tuple[int, np.ndarray]:
         params[0] = law.toe_strain
         params[1] = (9.0 * ratio - 1.0) / (1.0 - 3.0 * ratio)  # a of f(r) = (1 + a) r² / (1 + a r)
         params[2] = law.tip_rounding
+        params[3] = 0.5 / law.toe_strain if law.toe_strain > 0.0 else 0.0  # the toe's EA·ε²/(2ε_t), a product
         return MEMORY, params
     raise ValueError(f"unknown tension law {law.kind!r}")
 
@@ -140,7 +141,7 @@ def backbone(params, axial_stiffness, strain):
     if strain <= 0.0:
         return 0.0
     if strain < toe:
-        return axial_stiffness * strain * strain / (2.0 * toe)
+        return axial_stiffness * strain * strain * params[3]
     return axial_stiffness * (strain - 0.5 * toe)
 
 
