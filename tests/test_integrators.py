@@ -89,13 +89,15 @@ def test_stable_step_rule_on_a_two_node_chain_is_its_own_frequency():
 # --- velocity Verlet with multiple time stepping ---------------------------------------------------------------
 
 
-def _stiff_and_soft_line(integrator, dt=None, sub_stepped=(), stiff_damping_ratio=0.0, slow_forces="extrapolated"):
+def _stiff_and_soft_line(integrator, dt=None, sub_stepped=(), stiff_damping_ratio=0.0, slow_forces="extrapolated",
+                         soft_damping_ratio=0.0, evaluations=1):
     """A 10 kg rocket, no gravity, towing on a swivel strap a line of a stiff section (0.5 m of EA = 1e7 N in
     0.125 m segments, a steel rope; material damping ``stiff_damping_ratio`` at 75 Hz) and a soft one (1 m of
-    EA = 1e4 N) to a fixing point, laid straight at rest length; a constant thrust stretches the soft
-    section, the stiff one rings."""
+    EA = 1e4 N, damped ``soft_damping_ratio`` at 10 Hz) to a fixing point, laid straight at rest length; a
+    constant thrust stretches the soft section, the stiff one rings."""
     numerics = {"integrator": integrator, "t_end_s": 0.3, "output_interval_s": 1e-3, "stop_at_landing": False,
-                "sub_stepped_sections": list(sub_stepped), "slow_forces": slow_forces}
+                "sub_stepped_sections": list(sub_stepped), "slow_forces": slow_forces,
+                "verlet_evaluations": evaluations}
     if dt is not None:
         numerics["dt_s"] = dt
     section = lambda name, length, ea, seg: dict(name=name, length_m=length, linear_density_kg_per_m=0.1,
@@ -108,7 +110,9 @@ def _stiff_and_soft_line(integrator, dt=None, sub_stepped=(), stiff_damping_rati
         thrust=dict(kind="constant", thrust_N=100.0, burn_time_s=10.0),
         environment=dict(gravity_mps2=0.0),
         sections=[dict(section("stiff", 0.5, 1e7, 0.125), damping_ratio=stiff_damping_ratio,
-                       damping_reference_frequency_hz=75.0), section("soft", 1.0, 1e4, 0.25)],
+                       damping_reference_frequency_hz=75.0),
+                  dict(section("soft", 1.0, 1e4, 0.25), damping_ratio=soft_damping_ratio,
+                       damping_reference_frequency_hz=10.0)],
         fixing_point=dict(x_m=-0.25 - 0.1 - 1.5, y_m=1.0),
         numerics=numerics,
     )
@@ -206,3 +210,34 @@ def test_prototype_steps_at_half_the_limit_of_the_nets_finest_segments():
     assert rate_dt[steel].max() > np.pi
     np.testing.assert_array_equal(new_work(model, 1, step.dt / 8, step.substeps).in_sub_steps, transitions)
 
+
+
+def test_one_evaluation_a_step_takes_the_material_damping_as_two_do():
+    """Verlet that opens each step with the last one's closing evaluation updates the material damping within
+    the step, before that evaluation, and gives the velocities half of the branches' impulse there, since its
+    closing kick carries their new force: over a step they take dt·T(t + dt), the backward Euler of two
+    evaluations a step. So the two schemes differ by the prediction of the closing kick alone, O(dt²), while
+    each is O(dt) from RK4 at a fortieth of the step (the branches' backward Euler). Giving the whole impulse
+    in the update as well would lead the branches' force by half a step, a difference of O(dt). Measured (the
+    soft section damped 10 % at 10 Hz; dt 1.75e-5 s, dt/2, dt/4): between the schemes 1.5e-5, 3.8e-6, 9.5e-7
+    of the motion (4.0 ×, 4.0 ×); two evaluations from RK4 6.1e-5, 3.0e-5, 1.4e-5 (2.0 ×); with the whole
+    impulse in the update 5.9e-5, 2.8e-5, 1.4e-5 between the schemes (2.1 ×), and one evaluation 1.1e-4 from
+    RK4. The energy account closes to 1.7e-4 of the thrust work (two evaluations: 3.3e-5)."""
+    def line(evaluations, dt=None, integrator="verlet"):
+        return _stiff_and_soft_line(integrator, dt=dt, sub_stepped=["stiff"] if integrator == "verlet" else (),
+                                    soft_damping_ratio=0.1, evaluations=evaluations)
+    base = rtns.simulate(line(1))
+    dt = base.summary()["dt_s"]
+    reference = rtns.simulate(line(1, dt=dt / 40, integrator="rk4")).dataset.rocket_x.values
+    amplitude = np.ptp(reference)
+    between, from_rk4 = [], []
+    for step in (dt, dt / 2):
+        one = (base if step == dt else rtns.simulate(line(1, dt=step))).dataset.rocket_x.values
+        two = rtns.simulate(line(2, dt=step)).dataset.rocket_x.values
+        between.append(np.max(np.abs(one - two)) / amplitude)
+        from_rk4.append(np.max(np.abs(two - reference)) / amplitude)
+    assert 3.0 < between[0] / between[1] < 6.0  # second order
+    assert 1.5 < from_rk4[0] / from_rk4[1] < 3.0  # first order
+    assert between[0] < 0.5 * from_rk4[0]
+    e = base.summary()["energy"]
+    assert abs(e["residual_J"]) < 1e-3 * e["thrust_work_J"]

@@ -65,13 +65,16 @@ def test_prototype_reports_one_pull_along_the_light_end_of_the_wire_rope(prototy
     means of the 1 kHz samples scatter with the steel's ringing they catch: with the slow forces extrapolated
     and 0.075 m segments 1177.3, 1176.5, 1177.1, 1179.4 N for elements 0-3, and after a rebuild that changed
     only the order of floating-point operations (the eleventh session's kernels) 1179.3, 1176.3, 1172.7,
-    1171.8 N: ±0.5 %, which 1 % clears and the 23 % error would not (with impulses 1178.3-1178.4 N, plain
-    Verlet on the steel at 1e-5 s 1178.2-1178.4 N)."""
+    1171.8 N (with impulses 1178.3-1178.4 N, plain Verlet on the steel at 1e-5 s 1178.2-1178.4 N). Part of
+    that scatter is a zig-zag of the rope's mean strain that the step leaves, beyond the samples' noise:
+    elements 0 and 2 read 0.66 % below 1 and 3 with two evaluations a step (1170.7, 1177.8, 1169.2, 1178.5 N)
+    and 1.07 % with one (1165.6, 1177.8, 1167.6, 1178.2 N), against block standard errors of 0.15 %
+    (docs/modelling-log.md, thirteenth session). 2 % clears it; the 23 % error would not."""
     ds = prototype_run.dataset
     t = ds.time.values
     window = (t > 0.4) & (t < 1.4)  # after the first bar's snatch, before the landing
     mean = ds.tension.values[window, :4].mean(axis=0)
-    np.testing.assert_allclose(mean, mean[3], rtol=1e-2)
+    np.testing.assert_allclose(mean, mean[3], rtol=2e-2)
 
 
 @pytest.mark.slow

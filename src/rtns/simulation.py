@@ -348,7 +348,7 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
         else integrators.STOP_AT_LANDING if num.stop_at_landing else integrators.STOP_AT_T_END
     )
     settings = np.array([config.release.threshold_N, config.release.rail_friction_coefficient, num.max_strain,
-                         stop_mode, num.rest_speed_mps, step.substeps])
+                         stop_mode, num.rest_speed_mps, step.substeps, num.verlet_evaluations])
     track = integrators.new_track()
     retaining = _retaining_span(system)
     tow = system.tow_elements.astype(np.int64)

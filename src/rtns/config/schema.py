@@ -382,6 +382,13 @@ class Numerics(Strict):
         "the change over the step added at its end; 'impulse': half a kick at each end of the step (r-RESPA), "
         "which resonates near whole multiples of the sub-stepped modes' half period; nothing without them",
     )
+    verlet_evaluations: Literal[1, 2] = Field(
+        1,
+        description="verlet: evaluations of the whole model a step; 1: the closing evaluation, at the end "
+        "velocities predicted to O(dt²) and after the material damping's update, opens the next step; 2: the "
+        "next step evaluates anew and the damping is updated after the step (always so with slow_forces "
+        "'impulse' and sub-stepped sections)",
+    )
     dt_s: float | None = Field(
         None, ge=1e-12, le=1.0, description="fixed step; None: the stable-step rule (rtns.core.stepping)"
     )

@@ -68,7 +68,7 @@ def branch_relaxation(model, h):
 
 @njit(cache=True, fastmath=FAST_MATH)
 def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, branch, parts, energy, diag, upper,
-                   rhs, unit, relaxing, in_sub_steps):
+                   rhs, unit, relaxing, in_sub_steps, impulse_share=1.0):
     """Backward-Euler step of length h of the branches and the node velocities of y, in place: ``parts``
     (n − 1, K) the branch forces T_j, ``branch`` (n − 1,) their sums, the force the kernels add; ``relax`` and
     ``inverse_compliance`` the step's factors a_j and 1/C_e (:func:`branch_relaxation` of h), ``inverse_mass``
@@ -78,7 +78,9 @@ def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, b
     diag[e] at column e and upper[e] at column e + 1 (and upper[e − 1] at e − 1); unit[e] is the direction of
     a loaded branch's element (zero for the others); ``relaxing`` (n − 1,) keeps each loaded element's
     Σ_j (a_j − 1)·T_j for the branches' shares. The elements of ``in_sub_steps`` (n − 1, bool) are left alone
-    while sub-stepped: their branches advance with Verlet's sub-steps (rtns.core.equations.fast_accelerations)."""
+    while sub-stepped: their branches advance with Verlet's sub-steps (rtns.core.equations.fast_accelerations).
+    The velocities take ``impulse_share`` of the increments' impulse h·ΔT: Verlet that updates the branches
+    before its closing evaluation gives them the rest in its closing kick (rtns.core.integrators.verlet_step)."""
     n = model.node_mass.size
     ndof = y.size // 2
     inverse_h = 1.0 / h
@@ -118,7 +120,7 @@ def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, b
             continue
         if e > start:  # elements start … e − 1 are loaded, joining nodes start … e
             _thomas(diag[start:e], upper[start:e - 1], rhs[start:e])
-            kinetic_change += _apply_increments(model, y, kind, h, inverse_mass, unit, rhs, start, e)
+            kinetic_change += _apply_increments(model, y, kind, impulse_share * h, inverse_mass, unit, rhs, start, e)
             _share_increments(model, h, relax, inverse_compliance, branch, parts, rhs, relaxing, start, e)
         start = e + 1
     energy[P_DAMPING] += kinetic_change
@@ -126,8 +128,8 @@ def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, b
 
 @njit(cache=True, fastmath=FAST_MATH)
 def _apply_increments(model, y, kind, h, inverse_mass, unit, increment, first, end):
-    """Add the pulls of the branch increments of elements first … end − 1 to the velocities of the free nodes
-    first … end; returns the change of those nodes' kinetic energy."""
+    """Add the pulls of the branch increments of elements first … end − 1 over h to the velocities of the free
+    nodes first … end; returns the change of those nodes' kinetic energy."""
     ndof = y.size // 2
     kinetic = 0.0
     for i in range(first, end + 1):

@@ -17,10 +17,10 @@ from numba import njit
 
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back,
+    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, P_PAYOUT, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back,
     law_params, leaves_mouth, sub_stepped_now, tail_point,
 )
-from rtns.core.kinds import ATTACHED, FREE, HELD
+from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
 from rtns.physics.tension import energy_at_peak, loading_strain
 
 RK4 = 0
@@ -47,7 +47,7 @@ BRANCHES_SUB_STEPPED_BELOW = 1.0
 # what ends a run besides t_end (settings[STOP_MODE])
 STOP_AT_T_END, STOP_AT_LANDING, STOP_AT_REST = 0, 1, 2
 # the `settings` array
-(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED, SUBSTEPS) = range(6)
+(RELEASE_THRESHOLD, RELEASE_FRICTION, MAX_STRAIN, STOP_MODE, REST_SPEED, SUBSTEPS, VERLET_EVALUATIONS) = range(7)
 # the `energy` array: integrated power terms (equations.POWER_NAMES), then the kinetic and potential energy
 # given to stowed nodes as they enter the line, and the elastic energy of their pre-stretched elements
 INJECTED, INJECTED_ELASTIC = N_POWER, N_POWER + 1
@@ -227,20 +227,20 @@ def _report_step_tension(model, t, dt, kind, branch, w, tow_elements, track, out
     if row >= 0:
         for e in range(kind.size - 1):
             if sub_stepped_now(model, kind, e):
-                out_tension[row, e] = _step_mean_tension(w, branch, e)
+                out_tension[row, e] = _step_mean_tension(w, e)
     for e in tow_elements:
         if sub_stepped_now(model, kind, e):
-            _update_max(track, _step_mean_tension(w, branch, e), MAX_TOW, t + 0.5 * dt)
+            _update_max(track, _step_mean_tension(w, e), MAX_TOW, t + 0.5 * dt)
 
 
 @njit(cache=True, inline="always")
-def _step_mean_tension(w, branch, e):
+def _step_mean_tension(w, e):
     """Sub-stepped element e's tension over the step: its sub-steps' mean pull, plus its branch force (tension
     only) where the branches were held over the step instead of advancing with its sub-steps."""
     mean = w.step_tension[e]
     if w.in_sub_steps[e]:
         return mean
-    return max(0.0, mean + branch[e]) if mean > 0.0 else 0.0
+    return max(0.0, mean + w.held_branch[e]) if mean > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -293,7 +293,8 @@ Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "pow
                            "stage", "diag", "upper", "rhs", "unit", "relaxing", "joint_force", "joint_rows",
                            "joint_gradient", "step_tension", "lengths", "decay", "gain", "in_sub_steps",
                            "sub_step_work", "last_tension", "work", "sub_stepped_elements", "relax",
-                           "inverse_compliance", "inverse_mass", "opening_kick", "drift", "closing_correction"])
+                           "inverse_compliance", "inverse_mass", "opening_kick", "drift", "closing_correction",
+                           "held_branch", "dof_mass"])
 
 
 @njit(cache=True)
@@ -334,12 +335,15 @@ def new_work(model, size, dt=0.0, substeps=0):
     for i in model.sub_stepped_nodes:
         for j in (ROCKET_DOF + 2 * i, ROCKET_DOF + 2 * i + 1):
             opening_kick[j], drift[j], closing_correction[j] = 1.0 - held, 0.0, held
+    dof_mass = np.zeros(ndof)  # the free nodes' masses by coordinate (the damping's update moves only those)
+    for i in range(n):
+        dof_mass[ROCKET_DOF + 2 * i] = dof_mass[ROCKET_DOF + 2 * i + 1] = model.node_mass[i]
     return Work(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(m), np.empty(m),
                 np.empty((4, N_POWER)), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
                 np.empty(size), np.empty(m), np.empty(m), np.empty(m), np.empty((m, 2)), np.empty(m),
                 np.empty((n, 2)), np.empty((n, 4)), np.empty((n, 4)), np.empty(m), np.empty(m), decay, gain,
                 in_sub_steps, sub_step_work, np.zeros((m, 2)), np.zeros(2), np.flatnonzero(model.sub_stepped), relax,
-                inverse_compliance, inverse_mass, opening_kick, drift, closing_correction)
+                inverse_compliance, inverse_mass, opening_kick, drift, closing_correction, np.zeros(m), dof_mass)
 
 
 @njit(cache=True)
@@ -389,7 +393,7 @@ def _add_power(energy, weight, power):
 
 
 @njit(cache=True)
-def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w, energy):
+def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w, energy, first_same_as_last):
     """Velocity Verlet with multiple time stepping from y(t), whose derivative is already in w.k1: the slow
     accelerations a_s (all forces less the sub-stepped elements' elastic ones and, for those of w.in_sub_steps,
     their viscoelastic branches: rtns.core.equations.fast_accelerations) and ``substeps`` velocity-Verlet steps
@@ -404,19 +408,36 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
     light node of a stiff element, and resonate near ω·dt = kπ (Biesiadecki & Skeel 1993); extrapolated, the
     fast modes see a slow force that is constant over the step and kicks of only its change (the
     extrapolative scheme of Barth & Schlick 1998 closed by that trapezoidal correction). Stable for ω·dt < 2
-    in the slow forces and ω·dt/substeps < 2 in the fast ones; two evaluations of the whole model per step.
-    Forces that depend on velocity (drag, the hold-back) are evaluated with the velocities of the kick they
-    enter, which is first order in their velocity dependence. The power terms are integrated by the
-    trapezoidal rule between the states at the step's ends (`advance` closes each step with the power of the
-    next step's first evaluation), but for the work that the sub-steps integrate (w.sub_step_work, added to
-    ``energy`` here). w.step_tension receives each sub-stepped element's fast tension averaged over the step as
-    its kicks apply it (the trapezoidal rule over the sub-steps)."""
+    in the slow forces and ω·dt/substeps < 2 in the fast ones.
+
+    With ``first_same_as_last`` (the extrapolated scheme, or no sub-steps) the step takes one evaluation of the
+    whole model: its closing evaluation, whose forces open the next step. The closing kick is first predicted
+    as the opening one, a(t + dt) ≈ a(t), the material damping (rtns.core.damping) updated at those velocities,
+    the model evaluated there, and the kick then corrected to a(t + dt): the velocity-dependent forces (drag,
+    the hold-back, the strap's damping) and the damping's update see the step's end velocities to O(dt²).
+    The branches' update gives the velocities half of its impulse h·ΔT, since the correction, which carries
+    the branches' new force, gives the other half; over the step they take dt·T(t + dt), as backward Euler
+    after the step does. Otherwise (the impulse scheme) the closing evaluation is at the velocities before the
+    closing kick, first order in their velocity dependence, the damping is updated after the step (`advance`)
+    and the next step evaluates the model anew: two evaluations a step.
+
+    The power terms are integrated by the trapezoidal rule between the evaluations at the step's ends
+    (`advance` books each evaluation's power for half a step on either side), but for the work that the
+    sub-steps integrate (w.sub_step_work, added to ``energy`` here). Where the damping is updated within the
+    step, the kinetic energy its impulse changed is booked at the predicted velocities, and the work of the
+    branches' change held through the sub-steps is booked here (:func:`_held_branch_change_power`). The energy
+    account then closes as before: `prototype`'s residual 4.7e-4 of the thrust work (2.8e-4 with two
+    evaluations; with the steel undamped −1.0e-4 against −9.0e-4; docs/modelling-log.md, thirteenth session).
+    w.step_tension receives each sub-stepped element's fast tension averaged over the step as its kicks apply
+    it (the trapezoidal rule over the sub-steps)."""
     fast_nodes = model.sub_stepped_nodes
     ndof = y.size // 2
     held = 1.0 if model.slow_forces_extrapolated else 0.0
     w.step_tension[:] = 0.0
     weight = 1.0 / substeps
     w.work[:] = 0.0
+    for e in w.sub_stepped_elements:
+        w.held_branch[e] = branch[e]
     fast_accelerations(model, w.sub_stepped_elements, y, kind, peak, branch, parts, w.lengths, w.decay, w.gain,
                        w.inverse_mass, w.in_sub_steps, w.last_tension, w.work, False, w.k2, w.joint_force,
                        w.step_tension, 0.5 * weight)
@@ -441,12 +462,63 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
             j = ndof + ROCKET_DOF + 2 * i
             y[j] += 0.5 * h * (w.k2[j] + held * slow[j])
             y[j + 1] += 0.5 * h * (w.k2[j + 1] + held * slow[j + 1])
-    evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
-    k3, closing = w.k3, w.closing_correction
-    for j in range(ndof):
-        y[ndof + j] += 0.5 * dt * (k3[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j])
+    closing = w.closing_correction
+    if first_same_as_last:
+        # the closing kick predicted as the opening one, a(t + dt) ≈ a(t), so that the material damping's update
+        # and the closing evaluation, whose forces open the next step, see the end velocities to O(dt²)
+        predicted = w.stage
+        for j in range(ndof):
+            y[ndof + j] += 0.5 * dt * opening[j] * slow[ndof + j]
+            predicted[j] = y[ndof + j]
+        relax_material_damping(model, y, kind, dt, branch, parts, w, energy, 0.5)
+        evaluate(model, t + dt, y, kind, peak, branch, latches, w.k1, w, 0)
+        end = w.k1
+        # the held branches' change is kicked in here: its work at the mean of the velocities either side
+        booked = 0.25 * dt * _held_branch_change_power(model, y, kind, branch, w)
+        for j in range(ndof):
+            prediction = 0.5 * dt * opening[j] * slow[ndof + j]
+            # the damping's impulse came between the prediction and its undoing, which then do not cancel in
+            # kinetic energy: by m·δ·Δv_damping
+            booked -= w.dof_mass[j] * (y[ndof + j] - predicted[j]) * prediction
+            y[ndof + j] += 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j]) - prediction
+        energy[P_DAMPING] += booked + 0.25 * dt * _held_branch_change_power(model, y, kind, branch, w)
+    else:
+        evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
+        end = w.k3
+        for j in range(ndof):
+            y[ndof + j] += 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j])
     energy[P_ELASTIC] += w.work[0]
     energy[P_DAMPING] -= w.work[1]
+
+
+@njit(cache=True)
+def _held_branch_change_power(model, y, kind, branch, w):
+    """The power of the branch forces' change over the step, −Σ ΔT·dl/dt, on the sub-stepped elements whose
+    branches the sub-steps hold: the closing kick gives them half of that change, whose work neither the
+    sub-steps (which book the held force) nor the evaluation (which leaves their work to the sub-steps) take."""
+    ndof = y.size // 2
+    power = 0.0
+    for e in w.sub_stepped_elements:
+        change = branch[e] - w.held_branch[e]
+        if w.in_sub_steps[e] or change == 0.0 or not sub_stepped_now(model, kind, e):
+            continue
+        a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
+        dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
+        ldot = ((y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy) / np.sqrt(dx * dx + dy * dy)
+        power -= change * ldot
+    return power
+
+
+@njit(cache=True)
+def relax_material_damping(model, y, kind, dt, branch, parts, w, energy, impulse_share):
+    """The viscoelastic branches' and the bending dashpots' backward-Euler update over the step dt
+    (rtns.core.damping), with the node velocities of y; the velocities take ``impulse_share`` of the branches'
+    impulse (the bending dashpots', which no evaluation applies, whole)."""
+    if model.viscoelastic:
+        relax_branches(model, y, kind, dt, w.relax, w.inverse_compliance, w.inverse_mass, branch, parts, energy,
+                       w.diag, w.upper, w.rhs, w.unit, w.relaxing, w.in_sub_steps, impulse_share)
+    if model.bending_dashpots:
+        relax_joints(model, y, kind, dt, energy, w.joint_rows, w.joint_gradient, w.joint_force)
 
 
 @njit(cache=True)
@@ -477,7 +549,8 @@ def advance(
     Per step, at the state y(t): blow-up checks, the memory laws' peak strains, the step rules
     (:func:`_step_rules`), running extremes, landing and rest; then one step of the integrator (RK4, Verlet or
     symplectic Euler), followed by the updates of the viscoelastic branches and of the bending dashpots
-    (rtns.core.damping, backward Euler with the velocities). Samples every step index (counted from step0)
+    (rtns.core.damping, backward Euler with the velocities), which Verlet takes within its step where its
+    closing evaluation opens the next one (:func:`verlet_step`'s ``first_same_as_last``). Samples every step index (counted from step0)
     divisible by sample_every into out_* (a sub-stepped element's tension: its mean over the step from the
     sample, :func:`_report_step_tension`); status receives [code, steps taken, samples written, index of the
     offending node/element].
@@ -486,11 +559,14 @@ def advance(
     sub_stepping = integrator == VERLET and model.sub_stepped_nodes.size > 0
     w = new_work(model, y.size, dt, int(settings[SUBSTEPS]) if sub_stepping else 0)
     stop_mode = int(settings[STOP_MODE])
+    first_same_as_last = (integrator == VERLET and settings[VERLET_EVALUATIONS] == 1
+                          and (not sub_stepping or model.slow_forces_extrapolated))
     n_out = 0
     status[0] = RUNNING
     for k in range(n_steps):
         t = t0 + k * dt
-        evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
+        if k == 0 or not first_same_as_last:
+            evaluate(model, t, y, kind, peak, branch, latches, w.k1, w, 0)
         if integrator == VERLET and k > 0:  # the previous step's trapezoid closes at the state it reached
             _add_power(energy, 0.5 * dt, w.power[0])
         bad = _first_non_finite_node(y)
@@ -526,19 +602,17 @@ def advance(
         elif integrator == VERLET:
             _add_power(energy, 0.5 * dt, w.power[0])
             verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, branch_parts, latches, w,
-                        energy)
+                        energy, first_same_as_last)
             if sub_stepping:
                 _report_step_tension(model, t, dt, kind, branch, w, tow_elements, track, out_tension, row)
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
-        if model.viscoelastic:
-            relax_branches(model, y, kind, dt, w.relax, w.inverse_compliance, w.inverse_mass, branch, branch_parts,
-                           energy, w.diag, w.upper, w.rhs, w.unit, w.relaxing, w.in_sub_steps)
-        if model.bending_dashpots:
-            relax_joints(model, y, kind, dt, energy, w.joint_rows, w.joint_gradient, w.joint_force)
+        if not first_same_as_last:
+            relax_material_damping(model, y, kind, dt, branch, branch_parts, w, energy, 1.0)
         if model.has_rocket and kind[0] == ATTACHED:
             project_tow_point(model, y)
     if integrator == VERLET and n_steps > 0:  # close the chunk's last step (the next chunk opens its own)
-        evaluate(model, t0 + n_steps * dt, y, kind, peak, branch, latches, w.k1, w, 0)
+        if not first_same_as_last:
+            evaluate(model, t0 + n_steps * dt, y, kind, peak, branch, latches, w.k1, w, 0)
         _add_power(energy, 0.5 * dt, w.power[0])
     status[0], status[1], status[2], status[3] = RUNNING, n_steps, n_out, 0
