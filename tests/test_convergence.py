@@ -123,7 +123,8 @@ def test_cli_convergence_at_a_common_step(capsys):
 @pytest.mark.slow
 def test_prototype_flight_converges_in_the_time_step():
     """A whole prototype flight at the stable-step rule and at half that step: flight time and first bar
-    within 5 ms, range and apex within 0.5 % (measured: −0.42 ms, −0.02 ms, 0.04 %, 0.04 %)."""
+    within 5 ms, range and apex within 0.5 % (measured: −0.67 ms, −0.02 ms, 0.05 %, 0.05 %; with two model
+    evaluations a step, the twelfth session, −0.42 ms, −0.02 ms, 0.04 %, 0.04 %)."""
     config = rtns.load_config(preset="prototype")
     base = rtns.simulate(config).summary()
     half = rtns.simulate(
@@ -136,7 +137,8 @@ def test_prototype_flight_converges_in_the_time_step():
 @pytest.mark.slow
 def test_prototype_flight_converges_in_the_mesh():
     """A whole prototype flight and the same with every segment halved: flight time and first bar within
-    5 ms, range and apex within 0.5 % (measured: −3.47 ms, +0.01 ms, 0.23 %, 0.03 %; the eleventh session's
+    5 ms, range and apex within 0.5 % (measured: −3.87 ms, +0.01 ms, 0.26 %, 0.03 %; −3.47 ms with two model
+    evaluations a step; the eleventh session's
     +4.86 ms sat on the tolerance, with a bar's snatch starting up to a step late and the front transition at
     0.125 m, docs/modelling-log.md, twelfth session). It fails with the bars' grading off (−5.3 ms) and with
     the bars on rails (1.2 s), as it did with Kelvin-Voigt damping (docs/modelling-log.md, 2026-12-15)."""
@@ -151,7 +153,8 @@ def test_prototype_flight_converges_in_the_mesh():
 def test_the_front_transition_is_meshed_past_the_step_in_its_flight_time():
     """The front transition's own series steps between 0.11 and 0.09 m segments (1.552-1.555 s above, 1.562-1.565
     s below; docs/modelling-log.md, twelfth session): at the shipped 0.0625 m its halving moves the flight by
-    +1.9 ms, at 0.125 m by +10.5 ms, which the whole mesh's halving then hid behind the net's opposite error."""
+    +1.6 ms (+1.9 ms with two model evaluations a step), at 0.125 m by +10.5 ms, which the whole mesh's halving
+    then hid behind the net's opposite error."""
     config = rtns.load_config(preset="prototype")
     index = [s.name for s in config.sections].index("front_transition")
     base = rtns.simulate(config).summary()["flight_time_s"]

@@ -79,8 +79,8 @@ def test_prototype_reports_one_pull_along_the_light_end_of_the_wire_rope(prototy
 
 @pytest.mark.slow
 def test_prototype_flies_at_its_shipped_step_as_at_a_quarter_of_it(prototype_run):
-    """The shipped step's error in flight time and range. Measured: 0.57 ms and 0.01 % against dt/4 (0.19 ms
-    from plain Verlet with the steel not sub-stepped, at 1e-5 s). With the sub-stepped transitions' viscoelastic
+    """The shipped step's error in flight time and range. Measured: 0.34 ms and 0.03 % against dt/4 (1.6 ms
+    from plain Verlet with the steel not sub-stepped, at 5e-6 s; 0.5 ms from RK4 at 1e-6 s). With the sub-stepped transitions' viscoelastic
     branches held over each step and relaxed at its end, as before the ninth session, it was 2.95 ms and 0.17 %
     (4.2 ms short of RK4): their branches then took out of modes ringing within the step what depended on
     ω·dt; with the slow forces as impulses and 0.15 m steel segments (ninth session) 1.15 ms and 0.055 %."""

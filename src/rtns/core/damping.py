@@ -1,5 +1,6 @@
-"""Material damping, updated implicitly after each step: the viscoelastic (Maxwell) branches of the elements
-and the bending dashpots of the joints.
+"""Material damping, updated implicitly once a step (after it, or within Verlet's step before its closing
+evaluation: rtns.core.integrators.verlet_step): the viscoelastic (Maxwell) branches of the elements and the
+bending dashpots of the joints.
 
 Each taut element carries branches j (rtns.physics.tension: one, or a Prony series), each a spring
 k_j = k·EA/l0 in series with a dashpot, whose forces obey dT_j/dt = k_j·dl/dt − T_j/τ_j; the kernels add
@@ -20,7 +21,8 @@ symmetric, tridiagonal and diagonally dominant (1/m = 0 at a node that does not 
 sweep, O(n), without pivoting; each branch then takes its share of dl/dt⁺. Backward Euler is L-stable, so the
 branches' stiff mesh modes never limit the step; it is first order in h in the branch force (RK4's order is
 kept when no element has a branch). Nodes that do not move freely keep their velocity: at a rigidly attached
-tow point the branch's change reaches the rocket one step late, through the next step's tension. A slack
+tow point the branch's change reaches the rocket through the next evaluation's tension (a step late after
+the step; within Verlet's step, in its closing kick). A slack
 element's branches carry nothing and are reset; the payout element has none. The kinetic energy that the
 update changes is booked as damping work in the energy account, which subtracts the energy the branches
 still hold (Σ T_j²/2k_j) at the end. The branches of an element that Verlet sub-steps advance instead with

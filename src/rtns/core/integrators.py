@@ -17,10 +17,10 @@ from numba import njit
 
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, P_PAYOUT, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back,
+    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back,
     law_params, leaves_mouth, sub_stepped_now, tail_point,
 )
-from rtns.core.kinds import ATTACHED, FREE, HELD, STOWED
+from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain
 
 RK4 = 0
@@ -215,11 +215,11 @@ def _track_step(model, t, y, kind, element_tension, tow_elements, retaining, tra
 
 
 @njit(cache=True)
-def _report_step_tension(model, t, dt, kind, branch, w, tow_elements, track, out_tension, row):
+def _report_step_tension(model, t, dt, kind, w, tow_elements, track, out_tension, row):
     """The sub-stepped elements' tension over the Verlet step from t just taken, in place of their value at its
     start: in output row ``row`` (none if < 0) and in the tow's maximum (at t + dt/2). It is the mean of the
     pull their sub-steps applied (w.step_tension), plus their branch force where the step held it fixed
-    (:func:`_step_mean_tension`).
+    (w.held_branch, :func:`_step_mean_tension`).
     The stiff elements ring within a step, so their value at a step's start can be far from the force they
     carry on average: with the slow forces as impulses, which lock that ringing to the kicks at the step's
     ends (the strap's pull on node 0, the hold-back at the mouth), the rope's element 0 in `prototype` read
@@ -504,8 +504,8 @@ def _held_branch_change_power(model, y, kind, branch, w):
             continue
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
-        ldot = ((y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy) / np.sqrt(dx * dx + dy * dy)
-        power -= change * ldot
+        ldot = (y[ndof + b] - y[ndof + a]) * dx + (y[ndof + b + 1] - y[ndof + a + 1]) * dy
+        power -= change * ldot / np.sqrt(dx * dx + dy * dy)
     return power
 
 
@@ -550,10 +550,10 @@ def advance(
     (:func:`_step_rules`), running extremes, landing and rest; then one step of the integrator (RK4, Verlet or
     symplectic Euler), followed by the updates of the viscoelastic branches and of the bending dashpots
     (rtns.core.damping, backward Euler with the velocities), which Verlet takes within its step where its
-    closing evaluation opens the next one (:func:`verlet_step`'s ``first_same_as_last``). Samples every step index (counted from step0)
-    divisible by sample_every into out_* (a sub-stepped element's tension: its mean over the step from the
-    sample, :func:`_report_step_tension`); status receives [code, steps taken, samples written, index of the
-    offending node/element].
+    closing evaluation opens the next one (:func:`verlet_step`'s ``first_same_as_last``). Samples every step
+    index (counted from step0) divisible by sample_every into out_* (a sub-stepped element's tension: its mean
+    over the step from the sample, :func:`_report_step_tension`); status receives [code, steps taken, samples
+    written, index of the offending node/element].
     """
     n = model.node_mass.size
     sub_stepping = integrator == VERLET and model.sub_stepped_nodes.size > 0
@@ -604,7 +604,7 @@ def advance(
             verlet_step(model, t, dt, int(settings[SUBSTEPS]), y, kind, peak, branch, branch_parts, latches, w,
                         energy, first_same_as_last)
             if sub_stepping:
-                _report_step_tension(model, t, dt, kind, branch, w, tow_elements, track, out_tension, row)
+                _report_step_tension(model, t, dt, kind, w, tow_elements, track, out_tension, row)
         else:
             symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energy)
         if not first_same_as_last:
