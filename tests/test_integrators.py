@@ -241,3 +241,28 @@ def test_one_evaluation_a_step_takes_the_material_damping_as_two_do():
     assert between[0] < 0.5 * from_rk4[0]
     e = base.summary()["energy"]
     assert abs(e["residual_J"]) < 1e-3 * e["thrust_work_J"]
+
+
+def test_one_evaluation_a_step_books_an_undamped_chains_work_as_two_do():
+    """An undamped taut chain between fixed supports, swinging, with a grid-scale axial zig-zag (its fastest
+    mode, near ω·dt = 1 at Verlet's rule step) ringing on top. With nothing that depends on velocity both
+    Verlet schemes fly the same; one evaluation a step takes its closing evaluation's power at the predicted
+    velocities and moves the elements' share to the kicked ones. Booked at the prediction alone, the ringing
+    mode's elastic work takes a bias of about ¼dt²·Σ m·(Δa)² a step. Measured over 1 s: both residuals
+    6.8e-4 J (hysteresis −1.4e-3 J, trapezoid error); without the move −1.50 J, 17 × the kinetic energy."""
+    points = straight(20, LENGTH * (1 + PRESTRAIN))
+    velocity = np.zeros_like(points)
+    velocity[:, 1] = 0.2 * np.sin(np.pi * np.linspace(0.0, 1.0, 21))
+    velocity[1:-1, 0] = 0.05 * (-1.0) ** np.arange(19)
+    nodes, segments = uniform_chain(points, density=DENSITY, ea=EA, rest_length=LENGTH / 20, velocities=velocity,
+                                    fixed=(0, -1))
+    energies = []
+    for evaluations in (1, 2):
+        num = numerics(1.0, integrator="verlet")
+        num["verlet_evaluations"] = evaluations
+        energies.append(rtns.simulate(config(nodes, segments, num=num)).summary()["energy"])
+    one, two = energies
+    assert one["kinetic_change_J"] == pytest.approx(two["kinetic_change_J"], rel=1e-9)
+    assert one["residual_J"] == pytest.approx(two["residual_J"], abs=1e-9)
+    kinetic = 0.5 * sum(n["mass_kg"] * (n["vx_mps"] ** 2 + n["vy_mps"] ** 2) for n in nodes)
+    assert abs(one["residual_J"]) < 0.05 * kinetic

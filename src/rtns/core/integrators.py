@@ -17,11 +17,11 @@ from numba import njit
 
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations, hold_back,
-    law_params, leaves_mouth, sub_stepped_now, tail_point,
+    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, P_PAYOUT, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations,
+    hold_back, law_params, leaves_mouth, sub_stepped_now, tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
-from rtns.physics.tension import energy_at_peak, loading_strain
+from rtns.physics.tension import energy_at_peak, loading_strain, tension
 
 RK4 = 0
 SYMPLECTIC_EULER = 1
@@ -423,11 +423,13 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
 
     The power terms are integrated by the trapezoidal rule between the evaluations at the step's ends
     (`advance` books each evaluation's power for half a step on either side), but for the work that the
-    sub-steps integrate (w.sub_step_work, added to ``energy`` here). Where the damping is updated within the
-    step, the kinetic energy its impulse changed is booked at the predicted velocities, and the work of the
-    branches' change held through the sub-steps is booked here (:func:`_held_branch_change_power`). The energy
-    account then closes as before: `prototype`'s residual 4.7e-4 of the thrust work (2.8e-4 with two
-    evaluations; with the steel undamped −1.0e-4 against −9.0e-4; docs/modelling-log.md, thirteenth session).
+    sub-steps integrate (w.sub_step_work, added to ``energy`` here). With one evaluation, that evaluation's
+    power is taken at the predicted velocities: the elements' share is moved to the kicked ones
+    (:func:`_element_power_at_kicked_velocities`), the kinetic energy that the damping's impulse changed
+    between the prediction and its undoing is booked, and so is the work of the branches' change held through
+    the sub-steps (:func:`_held_branch_change_power`). `prototype`'s residual is then 7.7e-4 of the thrust work
+    (2.8e-4 with two evaluations; with the steel undamped 1.0e-5 against −9.0e-4; docs/modelling-log.md,
+    thirteenth session).
     w.step_tension receives each sub-stepped element's fast tension averaged over the step as its kicks apply
     it (the trapezoidal rule over the sub-steps)."""
     fast_nodes = model.sub_stepped_nodes
@@ -472,7 +474,7 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
             predicted[j] = y[ndof + j]
         relax_material_damping(model, y, kind, dt, branch, parts, w, energy, 0.5)
         evaluate(model, t + dt, y, kind, peak, branch, latches, w.k1, w, 0)
-        end = w.k1
+        end, correction = w.k1, w.k3
         # the held branches' change is kicked in here: its work at the mean of the velocities either side
         booked = 0.25 * dt * _held_branch_change_power(model, y, kind, branch, w)
         for j in range(ndof):
@@ -480,8 +482,10 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
             # the damping's impulse came between the prediction and its undoing, which then do not cancel in
             # kinetic energy: by m·δ·Δv_damping
             booked -= w.dof_mass[j] * (y[ndof + j] - predicted[j]) * prediction
-            y[ndof + j] += 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j]) - prediction
+            correction[j] = 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j]) - prediction
+            y[ndof + j] += correction[j]
         energy[P_DAMPING] += booked + 0.25 * dt * _held_branch_change_power(model, y, kind, branch, w)
+        _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w, correction)
     else:
         evaluate(model, t + dt, y, kind, peak, branch, latches, w.k3, w, 1)
         end = w.k3
@@ -489,6 +493,42 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
             y[ndof + j] += 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j])
     energy[P_ELASTIC] += w.work[0]
     energy[P_DAMPING] -= w.work[1]
+
+
+@njit(cache=True)
+def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w, correction):
+    """Move the elements' power terms of the closing evaluation (w.power[0], taken at the predicted velocities)
+    to the velocities after the corrected kick, by T·u·(δv_b − δv_a) with δv the ``correction``: booked at the
+    prediction, the elastic work of modes that ring near the step's limit takes a bias of about
+    ¼dt²·Σ m·(Δa)² a step, which an undamped chain at ω·dt ≈ 1 (`paper-prototype` run with Verlet) piles up
+    to several times the thrust work within a fifth of a second. The forces on single nodes (drag, ground,
+    the rocket's) are smooth and stay booked at the prediction."""
+    power = w.power[0]
+    ndof = y.size // 2
+    for e in range(kind.size - 1):
+        t = w.tension[e]
+        strain = w.strain[e]
+        if strain <= 0.0:
+            continue
+        a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
+        dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
+        ldot = ((correction[b] - correction[a]) * dx + (correction[b + 1] - correction[a + 1]) * dy) / np.sqrt(
+            dx * dx + dy * dy)
+        if leaves_mouth(kind, e):
+            if latches[MOUTH_LATCH] == 0:
+                power[P_PAYOUT] -= t * ldot
+            else:
+                power[P_ELASTIC] += t * ldot
+            continue
+        summed = w.sub_step_work[e] if sub_stepped_now(model, kind, e) else 0
+        if summed == 2:
+            continue
+        # the law's own pull: what the branches add, unless their pull took the whole tension to zero
+        elastic = t - branch[e] if t > 0.0 else tension(model.law_id[e], law_params(model, e),
+                                                        model.axial_stiffness[e], strain, 0.0, peak[e])
+        if summed == 0:
+            power[P_ELASTIC] += elastic * ldot
+        power[P_DAMPING] -= (t - elastic) * ldot
 
 
 @njit(cache=True)
