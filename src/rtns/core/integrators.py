@@ -504,11 +504,10 @@ def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w
     to several times the thrust work within a fifth of a second. The forces on single nodes (drag, ground,
     the rocket's) are smooth and stay booked at the prediction."""
     power = w.power[0]
-    ndof = y.size // 2
     for e in range(kind.size - 1):
         t = w.tension[e]
         strain = w.strain[e]
-        if strain <= 0.0:
+        if t == 0.0 and strain <= 0.0:  # slack, or in the pile (the payout's hold-back pulls at any strain)
             continue
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
