@@ -68,8 +68,10 @@ def test_prototype_reports_one_pull_along_the_light_end_of_the_wire_rope(prototy
     1171.8 N (with impulses 1178.3-1178.4 N, plain Verlet on the steel at 1e-5 s 1178.2-1178.4 N). Part of
     that scatter is a zig-zag of the rope's mean strain that the step leaves, beyond the samples' noise:
     elements 0 and 2 read 0.66 % below 1 and 3 with two evaluations a step (1170.7, 1177.8, 1169.2, 1178.5 N)
-    and 1.07 % with one (1165.6, 1177.8, 1167.6, 1178.2 N), against block standard errors of 0.15 %
-    (docs/modelling-log.md, thirteenth session). 2 % clears it; the 23 % error would not."""
+    and 1.07 % with one (1165.6, 1177.8, 1167.6, 1178.2 N), against block standard errors of 0.15 %; at dt/2
+    it is gone with either (elements 0-5 within 1177.5-1177.7 N): the steel, at 0.79 of its shortest period a
+    step, rings locked to the step (docs/modelling-log.md, thirteenth session). 2 % clears it; the 23 % error
+    would not."""
     ds = prototype_run.dataset
     t = ds.time.values
     window = (t > 0.4) & (t < 1.4)  # after the first bar's snatch, before the landing
