@@ -160,6 +160,22 @@ def add_joint_spring(model, pos, vel, i, node_force):
             - f2x * (vel[i + 1, 0] - vel[i, 0]) - f2y * (vel[i + 1, 1] - vel[i, 1]))
 
 
+@njit(cache=True, inline="always")
+def book_element_power(model, kind, latches, sub_step_work, e, t, t_el, ldot, power):
+    """Element e's pull t, of which its law gives t_el, working at the elongation rate ldot, into the power
+    terms: the payout's hold-back where the line runs out of the mouth, else the law's and the branches'
+    share, less what Verlet's sub-steps integrate for an element sub-stepped now (``sub_step_work`` 1: the
+    law's; 2: the branches' too)."""
+    if leaves_mouth(kind, e) and latches[MOUTH_LATCH] == 0:
+        power[P_PAYOUT] -= t * ldot
+        return
+    summed = sub_step_work[e] if sub_stepped_now(model, kind, e) else 0
+    if summed == 0:
+        power[P_ELASTIC] += t_el * ldot
+    if summed < 2:
+        power[P_DAMPING] -= (t - t_el) * ldot
+
+
 @njit(cache=True, fastmath=FAST_MATH)
 def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, node_force, element_tension,
                    element_strain, power):
@@ -199,8 +215,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, 
             # payout through the mouth: only the hold-back acts, the holding force plus λ·v_p², with v_p the
             # free node's speed away from the mouth (the stowed node is at rest). Within a step the free node
             # may overshoot the rest length before the node enters; that stretch is not the rope's.
-            t = hold_back(model, e, ldot)
-            power[P_PAYOUT] -= t * ldot
+            t = t_el = hold_back(model, e, ldot)
         else:
             params = law_params(model, e)
             ea = model.axial_stiffness[e]
@@ -215,11 +230,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, 
             t = t_el
             if strain > 0.0:
                 t = max(0.0, t_el + branch[e])
-            summed = sub_step_work[e] if sub_stepped_now(model, kind, e) else 0
-            if summed == 0:
-                power[P_ELASTIC] += t_el * ldot
-            if summed < 2:
-                power[P_DAMPING] -= (t - t_el) * ldot
+        book_element_power(model, kind, latches, sub_step_work, e, t, t_el, ldot, power)
         element_tension[e] = t
         node_force[e, 0] += t * ux
         node_force[e, 1] += t * uy

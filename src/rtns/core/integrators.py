@@ -17,8 +17,8 @@ from numba import njit
 
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, P_PAYOUT, RAIL_LATCH, ROCKET_DOF, derivatives, fast_accelerations,
-    hold_back, law_params, leaves_mouth, sub_stepped_now, tail_point,
+    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, book_element_power, derivatives,
+    fast_accelerations, hold_back, law_params, leaves_mouth, sub_stepped_now, tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain, tension
@@ -503,7 +503,6 @@ def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w
     ¼dt²·Σ m·(Δa)² a step, which an undamped chain at ω·dt ≈ 1 (`paper-prototype` run with Verlet) piles up
     to several times the thrust work within a fifth of a second. The forces on single nodes (drag, ground,
     the rocket's) are smooth and stay booked at the prediction."""
-    power = w.power[0]
     for e in range(kind.size - 1):
         t = w.tension[e]
         strain = w.strain[e]
@@ -513,21 +512,11 @@ def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
         ldot = ((correction[b] - correction[a]) * dx + (correction[b + 1] - correction[a + 1]) * dy) / np.sqrt(
             dx * dx + dy * dy)
-        if leaves_mouth(kind, e):
-            if latches[MOUTH_LATCH] == 0:
-                power[P_PAYOUT] -= t * ldot
-            else:
-                power[P_ELASTIC] += t * ldot
-            continue
-        summed = w.sub_step_work[e] if sub_stepped_now(model, kind, e) else 0
-        if summed == 2:
-            continue
-        # the law's own pull: what the branches add, unless their pull took the whole tension to zero
-        elastic = t - branch[e] if t > 0.0 else tension(model.law_id[e], law_params(model, e),
-                                                        model.axial_stiffness[e], strain, 0.0, peak[e])
-        if summed == 0:
-            power[P_ELASTIC] += elastic * ldot
-        power[P_DAMPING] -= (t - elastic) * ldot
+        # the law's own pull: the tension less the branches' (none leaving the mouth), unless their pull took
+        # the whole tension to zero
+        elastic = t - branch[e] if t > 0.0 or leaves_mouth(kind, e) else tension(
+            model.law_id[e], law_params(model, e), model.axial_stiffness[e], strain, 0.0, peak[e])
+        book_element_power(model, kind, latches, w.sub_step_work, e, t, elastic, ldot, w.power[0])
 
 
 @njit(cache=True)
