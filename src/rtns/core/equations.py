@@ -110,14 +110,14 @@ def law_params(model, e):
 @njit(cache=True, inline="always")
 def leaves_mouth(kind, e):
     """Whether element e leaves the container mouth: its first node out of the pile, its second still in it."""
-    return kind[e + 1] == STOWED and kind[e] != STOWED
+    return (kind[e + 1] == STOWED) & (kind[e] != STOWED)
 
 
 @njit(cache=True, inline="always")
 def sub_stepped_now(model, kind, e):
     """Whether element e takes Verlet's sub-steps (:func:`fast_accelerations`) now: it is sub-stepped and its
     second node is out of the pile (the element leaving the mouth, and the pile's own, are not)."""
-    return model.sub_stepped[e] and kind[e + 1] != STOWED
+    return model.sub_stepped[e] & (kind[e + 1] != STOWED)
 
 
 @njit(cache=True, inline="always")
@@ -140,7 +140,7 @@ def tail_point(q, qd, l0):
 def joint_bends(kind, i):
     """The bending joint at node i acts: node i and i + 1 are free, node i − 1 is not stowed (the joint at the
     element leaving the container mouth does not bend: the mouth turns the line)."""
-    return kind[i] == FREE and kind[i + 1] == FREE and kind[i - 1] != STOWED
+    return (kind[i] == FREE) & (kind[i + 1] == FREE) & (kind[i - 1] != STOWED)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -161,19 +161,24 @@ def add_joint_spring(model, pos, vel, i, node_force):
 
 
 @njit(cache=True, inline="always")
-def book_element_power(model, kind, latches, sub_step_work, e, t, t_el, ldot, power):
-    """Element e's pull t, of which its law gives t_el, working at the elongation rate ldot, into the power
-    terms: the payout's hold-back where the line runs out of the mouth, else the law's and the branches'
-    share, less what Verlet's sub-steps integrate for an element sub-stepped now (``sub_step_work`` 1: the
-    law's; 2: the branches' too)."""
-    if leaves_mouth(kind, e) and latches[MOUTH_LATCH] == 0:
-        power[P_PAYOUT] -= t * ldot
-        return
-    summed = sub_step_work[e] if sub_stepped_now(model, kind, e) else 0
-    if summed == 0:
-        power[P_ELASTIC] += t_el * ldot
-    if summed < 2:
-        power[P_DAMPING] -= (t - t_el) * ldot
+def power_booking(model, kind, latches, sub_step_work, e):
+    """How element e's power is booked (:func:`book_element_power`): whether its pull is the payout's
+    hold-back, the line running out of the mouth, and what Verlet's sub-steps integrate of it (0: nothing;
+    1: the law's; 2: the branches' too, for an element sub-stepped now)."""
+    return leaves_mouth(kind, e) & (latches[MOUTH_LATCH] == 0), sub_step_work[e] * sub_stepped_now(model, kind, e)
+
+
+@njit(cache=True, inline="always")
+def book_element_power(paying_out, summed, t, t_el, ldot, power):
+    """An element's pull t, of which its law gives t_el, working at the elongation rate ldot, into the power
+    terms (``paying_out`` and ``summed`` from :func:`power_booking`): the payout's hold-back, else the law's
+    and the branches' share, less what the sub-steps integrate. Branch-free and without the model's arrays:
+    inlined into an element loop, an early return or an array argument made numba count the references of
+    every array it touched at every element, which took half of a flight's time."""
+    booked = 0.0 if paying_out else 1.0
+    power[P_PAYOUT] -= (1.0 - booked) * t * ldot
+    power[P_ELASTIC] += (booked if summed == 0 else 0.0) * t_el * ldot
+    power[P_DAMPING] -= (booked if summed < 2 else 0.0) * (t - t_el) * ldot
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -230,7 +235,8 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, 
             t = t_el
             if strain > 0.0:
                 t = max(0.0, t_el + branch[e])
-        book_element_power(model, kind, latches, sub_step_work, e, t, t_el, ldot, power)
+        paying_out, summed = power_booking(model, kind, latches, sub_step_work, e)
+        book_element_power(paying_out, summed, t, t_el, ldot, power)
         element_tension[e] = t
         node_force[e, 0] += t * ux
         node_force[e, 1] += t * uy

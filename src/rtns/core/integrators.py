@@ -18,7 +18,7 @@ from numba import njit
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
     MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, book_element_power, derivatives,
-    fast_accelerations, hold_back, law_params, leaves_mouth, sub_stepped_now, tail_point,
+    fast_accelerations, hold_back, law_params, leaves_mouth, power_booking, sub_stepped_now, tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain, tension
@@ -516,7 +516,8 @@ def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w
         # the whole tension to zero
         elastic = t - branch[e] if t > 0.0 or leaves_mouth(kind, e) else tension(
             model.law_id[e], law_params(model, e), model.axial_stiffness[e], strain, 0.0, peak[e])
-        book_element_power(model, kind, latches, w.sub_step_work, e, t, elastic, ldot, w.power[0])
+        paying_out, summed = power_booking(model, kind, latches, w.sub_step_work, e)
+        book_element_power(paying_out, summed, t, elastic, ldot, w.power[0])
 
 
 @njit(cache=True)
