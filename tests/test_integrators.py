@@ -266,3 +266,42 @@ def test_one_evaluation_a_step_books_an_undamped_chains_work_as_two_do():
     assert one["residual_J"] == pytest.approx(two["residual_J"], abs=1e-9)
     kinetic = 0.5 * sum(n["mass_kg"] * (n["vx_mps"] ** 2 + n["vy_mps"] ** 2) for n in nodes)
     assert abs(one["residual_J"]) < 0.05 * kinetic
+
+
+def _increfs_past_entry(dispatcher, name):
+    """NRT_incref calls in function ``name``'s own body of a freshly compiled dispatcher's LLVM IR, outside
+    its entry block."""
+    import re
+
+    ir = dispatcher.inspect_llvm(dispatcher.signatures[0])
+    bodies = re.split(r"\ndefine [^\n]*?@(\"?[\w.$]+\"?)\(", ir)
+    for symbol, body in zip(bodies[1::2], bodies[2::2]):
+        if name in symbol and not symbol.startswith(("_ZN7cpython", "cfunc")):
+            blocks = re.split(r"\n(?=[\w.\-]+:)", body.split("\n}\n")[0])[1:]
+            return sum(block.count("@NRT_incref") for block in blocks if not block.startswith("entry:"))
+    raise AssertionError(f"{name} not in the IR")
+
+
+def test_the_element_loops_count_no_array_references():
+    """Numba counts an array's references (an atomic add, then a subtract) where its IR binds the array to a
+    new name and its pruning pass cannot pair the two, which an inlined helper that takes arrays and branches
+    defeats. A power-booking helper that took the model did that at every element and took 60 % of a
+    flight's time (docs/modelling-log.md, fourteenth session). Recompiled here, the kernels that loop over
+    every element each evaluation count references on entry only."""
+    import numba
+
+    from rtns.core import equations, integrators
+    from rtns.simulation import assemble, initial_state
+
+    system, model, step = assemble(_stiff_and_soft_line("verlet", sub_stepped=["stiff"], soft_damping_ratio=0.1))
+    y = initial_state(system)
+    kind, n = system.node_kind.copy(), system.n_nodes
+    peak, branch, latches = np.zeros(n - 1), np.zeros(n - 1), np.zeros(2, dtype=np.int64)
+    w = integrators.new_work(model, y.size, step.dt, step.substeps)
+    forces = numba.njit(fastmath=equations.FAST_MATH)(equations.element_forces.py_func)
+    forces(model, w.pos, w.vel, kind, peak, branch, latches, w.sub_step_work, w.node_force, w.tension, w.strain,
+           w.power[0])
+    moved = numba.njit(integrators._element_power_at_kicked_velocities.py_func)
+    moved(model, y, kind, peak, branch, latches, w, w.k3)
+    assert _increfs_past_entry(forces, "element_forces") == 0
+    assert _increfs_past_entry(moved, "_element_power_at_kicked_velocities") == 0
