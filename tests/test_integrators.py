@@ -268,9 +268,9 @@ def test_one_evaluation_a_step_books_an_undamped_chains_work_as_two_do():
     assert abs(one["residual_J"]) < 0.05 * kinetic
 
 
-def _increfs_past_entry(dispatcher, name):
-    """NRT_incref calls in function ``name``'s own body of a freshly compiled dispatcher's LLVM IR, outside
-    its entry block."""
+def _increfs(dispatcher, name, past_entry):
+    """NRT_incref calls in function ``name``'s own body in a compiled dispatcher's LLVM IR (``past_entry``:
+    outside its entry block)."""
     import re
 
     ir = dispatcher.inspect_llvm(dispatcher.signatures[0])
@@ -278,16 +278,18 @@ def _increfs_past_entry(dispatcher, name):
     for symbol, body in zip(bodies[1::2], bodies[2::2]):
         if name in symbol and not symbol.startswith(("_ZN7cpython", "cfunc")):
             blocks = re.split(r"\n(?=[\w.\-]+:)", body.split("\n}\n")[0])[1:]
-            return sum(block.count("@NRT_incref") for block in blocks if not block.startswith("entry:"))
+            return sum(block.count("@NRT_incref") for block in blocks
+                       if not (past_entry and block.startswith("entry:")))
     raise AssertionError(f"{name} not in the IR")
 
 
-def test_the_element_loops_count_no_array_references():
-    """Numba counts an array's references (an atomic add, then a subtract) where its IR binds the array to a
-    new name and its pruning pass cannot pair the two, which an inlined helper that takes arrays and branches
-    defeats. A power-booking helper that took the model did that at every element and took 60 % of a
-    flight's time (docs/modelling-log.md, fourteenth session). Recompiled here, the kernels that loop over
-    every element each evaluation count references on entry only."""
+def test_a_step_counts_no_array_references():
+    """Numba's runtime counts an array's references (an atomic add, then a subtract) where its IR binds the
+    array to a new name and its pruning pass cannot pair the two, and on every call for every array passed.
+    An inlined power-booking helper that took the model and branched did that at every element and took 60 %
+    of a flight's time, the calls another 19 % (docs/modelling-log.md, fourteenth session). Recompiled here:
+    the element loops of the evaluation and of the power's move count references on entry only even with the
+    runtime on, and a Verlet step, compiled as shipped (without the runtime), counts none."""
     import numba
 
     from rtns.core import equations, integrators
@@ -297,11 +299,18 @@ def test_the_element_loops_count_no_array_references():
     y = initial_state(system)
     kind, n = system.node_kind.copy(), system.n_nodes
     peak, branch, latches = np.zeros(n - 1), np.zeros(n - 1), np.zeros(2, dtype=np.int64)
+    parts = np.zeros_like(system.branch_stiffness)
     w = integrators.new_work(model, y.size, step.dt, step.substeps)
     forces = numba.njit(fastmath=equations.FAST_MATH)(equations.element_forces.py_func)
     forces(model, w.pos, w.vel, kind, peak, branch, latches, w.sub_step_work, w.node_force, w.tension, w.strain,
            w.power[0])
     moved = numba.njit(integrators._element_power_at_kicked_velocities.py_func)
     moved(model, y, kind, peak, branch, latches, w, w.k3)
-    assert _increfs_past_entry(forces, "element_forces") == 0
-    assert _increfs_past_entry(moved, "_element_power_at_kicked_velocities") == 0
+    assert _increfs(forces, "element_forces", past_entry=True) == 0
+    assert _increfs(moved, "_element_power_at_kicked_velocities", past_entry=True) == 0
+    options = {k: v for k, v in integrators.verlet_step.targetoptions.items() if k not in ("cache", "nopython")}
+    shipped = numba.njit(**options)(integrators.verlet_step.py_func)
+    integrators.evaluate(model, 0.0, y, kind, peak, branch, latches, w.k1, w, 0)
+    energy = np.zeros(integrators.N_ENERGY)
+    shipped(model, 0.0, step.dt, step.substeps, y, kind, peak, branch, parts, latches, w, energy, True)
+    assert _increfs(shipped, "verlet_step", past_entry=False) == 0

@@ -50,7 +50,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rtns.core.equations import FAST_MATH, P_DAMPING, ROCKET_DOF, joint_bends, leaves_mouth, sub_stepped_now
+from rtns.core.equations import (
+    FAST_MATH, P_DAMPING, ROCKET_DOF, WITHOUT_RUNTIME, joint_bends, leaves_mouth, sub_stepped_now,
+)
 from rtns.core.kinds import FREE
 from rtns.physics.bending import joint_gradient
 
@@ -68,7 +70,7 @@ def branch_relaxation(model, h):
     return relax, inverse
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, branch, parts, energy, diag, upper,
                    rhs, unit, relaxing, in_sub_steps, impulse_share=1.0):
     """Backward-Euler step of length h of the branches and the node velocities of y, in place: ``parts``
@@ -128,7 +130,7 @@ def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, b
     energy[P_DAMPING] += kinetic_change
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def _apply_increments(model, y, kind, h, inverse_mass, unit, increment, first, end):
     """Add the pulls of the branch increments of elements first … end − 1 over h to the velocities of the free
     nodes first … end; returns the change of those nodes' kinetic energy."""
@@ -153,7 +155,7 @@ def _apply_increments(model, y, kind, h, inverse_mass, unit, increment, first, e
     return kinetic
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def _share_increments(model, h, relax, inverse_compliance, branch, parts, increment, relaxing, first, end):
     """Each branch of elements first … end − 1 takes T_j⁺ = a_j·(T_j + k_j·h·dl/dt⁺), with dl/dt⁺ recovered
     from the element's increment ΔT_e = C_e·dl/dt⁺ + Σ_j (a_j − 1)·T_j (``relaxing``: that sum); the sum of
@@ -167,7 +169,7 @@ def _share_increments(model, h, relax, inverse_compliance, branch, parts, increm
         branch[e] = total
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def _thomas(diag, upper, rhs):
     """Solve the symmetric tridiagonal system (diagonal ``diag``, off-diagonal ``upper``) in place: the
     solution replaces ``rhs``; ``diag`` is overwritten (with the pivots' reciprocals). No pivoting: the system
@@ -183,7 +185,7 @@ def _thomas(diag, upper, rhs):
         rhs[i] = (rhs[i] - upper[i] * rhs[i + 1]) * diag[i]
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def relax_joints(model, y, kind, h, energy, rows, gradient, change):
     """Backward-Euler step of length h of the bending dashpots with the node velocities of y, in place.
 
@@ -247,7 +249,7 @@ def relax_joints(model, y, kind, h, energy, rows, gradient, change):
     energy[P_DAMPING] += kinetic
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def _pentadiagonal(rows):
     """Solve the symmetric pentadiagonal system in ``rows`` (n, 4): row i has rows[i, 0] at column i,
     rows[i, 1] at i ± 1 and rows[i, 2] at i ± 2 (of the rows before it) and the right-hand side rows[i, 3],

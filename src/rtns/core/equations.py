@@ -37,6 +37,11 @@ ROCKET_DOF = 3
 # integrator's check; halves the cost of the element loop (results change only at round-off)
 FAST_MATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
+# The kernels of a step allocate nothing and are compiled without numba's runtime (its `_nrt` flag), whose
+# reference counting would take two atomic operations per array at every call, the model alone passing about
+# twenty: 19 % of a flight (docs/modelling-log.md, fourteenth session). A kernel that allocated would not compile.
+WITHOUT_RUNTIME = {"_nrt": False}
+
 # the `latches` array: conditions that hold from the start until an event ends them for good
 # (rtns.core.integrators): the rocket on its launch rail; the stowed line stuck in the container, its pile's
 # friction holding the line that hangs out of the mouth like an anchor, until the pull exceeds the holding
@@ -129,7 +134,7 @@ def hold_back(model, e, speed):
     return model.mouth.holding_force * min(1.0, v / model.mouth.slip_speed) + model.linear_density[e] * v * v
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def tail_point(q, qd, l0):
     """P = C − l0·n(θ0) and its velocity (eq. 10)."""
     c, s = np.cos(q[0]), np.sin(q[0])
@@ -143,7 +148,7 @@ def joint_bends(kind, i):
     return (kind[i] == FREE) & (kind[i + 1] == FREE) & (kind[i - 1] != STOWED)
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def add_joint_spring(model, pos, vel, i, node_force):
     """The bending spring of the joint at node i (rtns.physics.bending) added to node_force; returns its power
     on the joint, k·φ·φ̇ (the dashpots are implicit: rtns.core.damping.relax_joints)."""
@@ -181,7 +186,7 @@ def book_element_power(paying_out, summed, t, t_el, ldot, power):
     power[P_DAMPING] -= (booked if summed < 2 else 0.0) * (t - t_el) * ldot
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, node_force, element_tension,
                    element_strain, power):
     """Tension (the law plus the sum of its viscoelastic branch forces ``branch``), payout and line drag of every
@@ -272,7 +277,7 @@ def element_forces(model, pos, vel, kind, peak, branch, latches, sub_step_work, 
             power[P_GROUND] += fx * vel[i, 0] + fy * vel[i, 1]
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def fast_accelerations(model, elements, y, kind, peak, branch, parts, lengths, decay, gain, inverse_mass,
                        in_sub_steps, last_tension, work, advance, out, joint_force_work, tension_sum, weight):
     """The accelerations of the free nodes from the forces of the sub-stepped elements alone (their law on the
@@ -365,7 +370,7 @@ def fast_accelerations(model, elements, y, kind, peak, branch, parts, lengths, d
                 out[ndof + ROCKET_DOF + 2 * i + 1] += joint_force_work[i, 1] * inverse_mass[i]
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def rocket_loads(model, t, q, qd, power):
     """Forces on the rocket other than the tow: thrust (eq. 36), weight, aerodynamics, ground contact at the
     nose and the tail. Returns (fx, fy, moment about the centroid)."""
@@ -399,7 +404,7 @@ def rocket_loads(model, t, q, qd, power):
     return fx, fy, moment
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_rail, out):
     """Solve the 3×3 rocket block of eq. (35) for (θ̈0, ẍ0, ÿ0); on the rail, the motion along it."""
     theta, omega = q[0], qd[0]
@@ -436,7 +441,7 @@ def rocket_accelerations(model, q, qd, fx, fy, moment, tail_fx, tail_fy, md, on_
     out[2] = (b2 - a02 * alpha) / a11
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
     """Tension-only spring-damper strap from the tail to node 0; returns its pull on the tail (fx, fy)."""
     length0, stiffness, damping = model.bridle
@@ -453,7 +458,7 @@ def bridle_pull(model, tail_x, tail_y, tail_vx, tail_vy, pos, vel, power):
     return t * ux, t * uy
 
 
-@njit(cache=True, fastmath=FAST_MATH)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def derivatives(model, t, y, kind, peak, branch, latches, sub_step_work, dy, pos, vel, node_force, tension_out,
                 strain_out, power):
     """dy/dt for the whole system; fills the work arrays (node positions, forces, tensions, powers; the

@@ -17,8 +17,8 @@ from numba import njit
 
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, book_element_power, derivatives,
-    fast_accelerations, hold_back, law_params, leaves_mouth, power_booking, sub_stepped_now, tail_point,
+    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, WITHOUT_RUNTIME, book_element_power,
+    derivatives, fast_accelerations, hold_back, law_params, leaves_mouth, power_booking, sub_stepped_now, tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain, tension
@@ -71,7 +71,7 @@ def new_track() -> np.ndarray:
     return track
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def project_tow_point(model, y):
     """Put the attached node 0 back onto the rocket's tail (eq. 10) after a step."""
     ndof = y.size // 2
@@ -80,7 +80,7 @@ def project_tow_point(model, y):
     y[ndof + ROCKET_DOF], y[ndof + ROCKET_DOF + 1] = vx, vy
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def pay_out(model, t, y, kind, peak, release_time, energy):
     """Release the first stowed node once the free line reaches it: when the last free node is so far from it
     that their element carries the hold-back that node feels (rtns.core.equations.hold_back), so that the
@@ -135,7 +135,7 @@ def pay_out(model, t, y, kind, peak, release_time, energy):
     return entered
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def release_held_nodes(t, kind, node_force, threshold, friction, release_time):
     """Section 3.3.2: a held node goes free for good when the x-component of its resultant force (constraint
     force excluded) exceeds the threshold plus rail friction on its downward load. Returns True if any did."""
@@ -150,7 +150,7 @@ def release_held_nodes(t, kind, node_force, threshold, friction, release_time):
     return released
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _first_non_finite_node(y):
     """-2 when y is finite, else the first offending node (-1: the rocket)."""
     total = 0.0
@@ -166,14 +166,14 @@ def _first_non_finite_node(y):
     return -2  # the sum overflowed although every entry is finite
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _update_max(track, value, at, t):
     if value > track[at]:
         track[at] = value
         track[at + 1] = t
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _track_step(model, t, y, kind, element_tension, tow_elements, retaining, track, sub_stepping):
     """Update running extremes at the state y(t); returns True when the rocket has just landed. With
     ``sub_stepping`` the sub-stepped tow elements are left to :func:`_report_step_tension`.
@@ -214,7 +214,7 @@ def _track_step(model, t, y, kind, element_tension, tow_elements, retaining, tra
     return landed
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _report_step_tension(model, t, dt, kind, w, tow_elements, track, out_tension, row):
     """The sub-stepped elements' tension over the Verlet step from t just taken, in place of their value at its
     start: in output row ``row`` (none if < 0) and in the tow's maximum (at t + dt/2). It is the mean of the
@@ -265,7 +265,7 @@ def _at_rest(y, kind, rest_speed):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _on_rail_check(model, t, y, latches, track):
     """The rocket leaves the rail for good once its centroid has travelled the rail's length along it."""
     length, x0, y0, angle = model.rail
@@ -275,7 +275,7 @@ def _on_rail_check(model, t, y, latches, track):
         track[RAIL_T] = t
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _break_away(model, t, kind, tension, latches, track):
     """The line stuck in the container breaks away for good once the element leaving the mouth pulls with the
     holding force; until then that element is an ordinary one tied to the pile, its pull capped there
@@ -346,7 +346,7 @@ def new_work(model, size, dt=0.0, substeps=0):
                 inverse_compliance, inverse_mass, opening_kick, drift, closing_correction, np.zeros(m), dof_mass)
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def evaluate(model, t, y, kind, peak, branch, latches, out, w, stage):
     """dy/dt at y(t) into ``out``, the node forces, tensions and strains into the work arrays ``w`` and the
     power terms into row ``stage`` of w.power (rtns.core.equations.derivatives)."""
@@ -386,13 +386,13 @@ def symplectic_euler_step(model, t, dt, y, kind, peak, branch, latches, w, energ
         energy[j] += dt * w.power[0, j]
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _add_power(energy, weight, power):
     for j in range(N_POWER):
         energy[j] += weight * power[j]
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w, energy, first_same_as_last):
     """Velocity Verlet with multiple time stepping from y(t), whose derivative is already in w.k1: the slow
     accelerations a_s (all forces less the sub-stepped elements' elastic ones and, for those of w.in_sub_steps,
@@ -495,7 +495,7 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
     energy[P_DAMPING] -= w.work[1]
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w, correction):
     """Move the elements' power terms of the closing evaluation (w.power[0], taken at the predicted velocities)
     to the velocities after the corrected kick, by T·u·(δv_b − δv_a) with δv the ``correction``: booked at the
@@ -520,7 +520,7 @@ def _element_power_at_kicked_velocities(model, y, kind, peak, branch, latches, w
         book_element_power(paying_out, summed, t, elastic, ldot, w.power[0])
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _held_branch_change_power(model, y, kind, branch, w):
     """The power of the branch forces' change over the step, −Σ ΔT·dl/dt, on the sub-stepped elements whose
     branches the sub-steps hold: the closing kick gives them half of that change, whose work neither the
@@ -538,7 +538,7 @@ def _held_branch_change_power(model, y, kind, branch, w):
     return power
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def relax_material_damping(model, y, kind, dt, branch, parts, w, energy, impulse_share):
     """The viscoelastic branches' and the bending dashpots' backward-Euler update over the step dt
     (rtns.core.damping), with the node velocities of y; the velocities take ``impulse_share`` of the branches'
@@ -550,7 +550,7 @@ def relax_material_damping(model, y, kind, dt, branch, parts, w, energy, impulse
         relax_joints(model, y, kind, dt, energy, w.joint_rows, w.joint_gradient, w.joint_force)
 
 
-@njit(cache=True)
+@njit(cache=True, **WITHOUT_RUNTIME)
 def _step_rules(model, t, y, kind, peak, latches, node_force, tension, settings, release_time, energy, track):
     """The rules applied at y(t) before a step: the release of held bars (Section 3.3.2), the line's
     break-away from the container, payout of stowed nodes, leaving the rail. Returns True if the model
