@@ -359,10 +359,13 @@ def simulate(config: SystemConfig, *, progress: bool = False, force: bool = Fals
     status = np.zeros(4, dtype=np.int64)
     y0 = y.copy()
 
+    work = integrators.new_run_work(model, y.size, step.dt, integrator, step.substeps)
+
     def run(n_steps: int, step0: int, t0: float) -> None:
         integrators.advance(
             model, y, t0, step.dt, n_steps, step0, integrator, kind, peak, branch, branch_parts, latches, release_time,
             energy, tow, retaining, track, step.sample_every, settings, buffers.t, buffers.y, buffers.tension, status,
+            work,
         )
 
     with signals_held():  # compile or load the kernels before the clock starts; Ctrl-C waits for numba

@@ -51,9 +51,9 @@ import numpy as np
 from numba import njit
 
 from rtns.core.equations import (
-    FAST_MATH, P_DAMPING, ROCKET_DOF, WITHOUT_RUNTIME, joint_bends, leaves_mouth, sub_stepped_now,
+    FAST_MATH, P_DAMPING, ROCKET_DOF, WITHOUT_RUNTIME, joint_bends, sub_stepped_now,
 )
-from rtns.core.kinds import FREE
+from rtns.core.kinds import FREE, STOWED
 from rtns.physics.bending import joint_gradient
 
 
@@ -94,9 +94,9 @@ def relax_branches(model, y, kind, h, relax, inverse_compliance, inverse_mass, b
             continue
         a, b = ROCKET_DOF + 2 * e, ROCKET_DOF + 2 * (e + 1)
         dx, dy = y[b] - y[a], y[b + 1] - y[a + 1]
-        length = np.sqrt(dx * dx + dy * dy)
-        if length <= model.rest_length[e] or leaves_mouth(kind, e) or inverse_compliance[e] == 0.0:
-            # slack, leaving the mouth, or without branches
+        # leaving the mouth or in the pile, or without branches: treated as slack, without the root
+        length = 0.0 if kind[e + 1] == STOWED or inverse_compliance[e] == 0.0 else np.sqrt(dx * dx + dy * dy)
+        if length <= model.rest_length[e]:
             branch[e] = 0.0
             parts[e, :] = 0.0
             unit[e, 0], unit[e, 1] = 0.0, 0.0

@@ -17,8 +17,9 @@ from numba import njit
 
 from rtns.core.damping import branch_relaxation, relax_branches, relax_joints
 from rtns.core.equations import (
-    MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, WITHOUT_RUNTIME, book_element_power,
-    derivatives, fast_accelerations, hold_back, law_params, leaves_mouth, power_booking, sub_stepped_now, tail_point,
+    FAST_MATH, MOUTH_LATCH, N_POWER, P_DAMPING, P_ELASTIC, RAIL_LATCH, ROCKET_DOF, WITHOUT_RUNTIME,
+    book_element_power, derivatives, fast_accelerations, hold_back, law_params, leaves_mouth, power_booking,
+    sub_stepped_now, tail_point,
 )
 from rtns.core.kinds import ATTACHED, FREE, HELD
 from rtns.physics.tension import energy_at_peak, loading_strain, tension
@@ -150,7 +151,7 @@ def release_held_nodes(t, kind, node_force, threshold, friction, release_time):
     return released
 
 
-@njit(cache=True, **WITHOUT_RUNTIME)
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
 def _first_non_finite_node(y):
     """-2 when y is finite, else the first offending node (-1: the rocket)."""
     total = 0.0
@@ -288,7 +289,7 @@ def _break_away(model, t, kind, tension, latches, track):
     return False
 
 
-# work arrays of one step, allocated once per call of `advance`
+# work arrays of one step, allocated once per run (:func:`new_run_work`)
 Work = namedtuple("Work", ["pos", "vel", "node_force", "tension", "strain", "power", "k1", "k2", "k3", "k4",
                            "stage", "diag", "upper", "rhs", "unit", "relaxing", "joint_force", "joint_rows",
                            "joint_gradient", "step_tension", "lengths", "decay", "gain", "in_sub_steps",
@@ -568,10 +569,23 @@ def _step_rules(model, t, y, kind, peak, latches, node_force, tension, settings,
     return changed
 
 
+@njit(cache=True, inline="always")
+def sub_steps(model, integrator):
+    """Whether a run of ``integrator`` takes Verlet's sub-steps: Verlet, with elements to sub-step."""
+    return (integrator == VERLET) & (model.sub_stepped_nodes.size > 0)
+
+
 @njit(cache=True)
+def new_run_work(model, size, dt, integrator, substeps):
+    """The work arrays :func:`advance` takes for a run of ``integrator`` at step dt (with ``substeps`` Verlet
+    sub-steps where it takes them), allocated once for the run."""
+    return new_work(model, size, dt, substeps if sub_steps(model, integrator) else 0)
+
+
+@njit(cache=True, **WITHOUT_RUNTIME)
 def advance(
     model, y, t0, dt, n_steps, step0, integrator, kind, peak, branch, branch_parts, latches, release_time, energy,
-    tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status,
+    tow_elements, retaining, track, sample_every, settings, out_t, out_y, out_tension, status, w,
 ):
     """Advance y from t0 by up to n_steps steps of dt, in place.
 
@@ -582,11 +596,11 @@ def advance(
     closing evaluation opens the next one (:func:`verlet_step`'s ``first_same_as_last``). Samples every step
     index (counted from step0) divisible by sample_every into out_* (a sub-stepped element's tension: its mean
     over the step from the sample, :func:`_report_step_tension`); status receives [code, steps taken, samples
-    written, index of the offending node/element].
+    written, index of the offending node/element]. ``w``: the run's work arrays (:func:`new_run_work`), which
+    no state crosses from one call to the next.
     """
     n = model.node_mass.size
-    sub_stepping = integrator == VERLET and model.sub_stepped_nodes.size > 0
-    w = new_work(model, y.size, dt, int(settings[SUBSTEPS]) if sub_stepping else 0)
+    sub_stepping = sub_steps(model, integrator)
     stop_mode = int(settings[STOP_MODE])
     first_same_as_last = (integrator == VERLET and settings[VERLET_EVALUATIONS] == 1
                           and (not sub_stepping or model.slow_forces_extrapolated))
@@ -618,8 +632,10 @@ def advance(
         if (step0 + k) % sample_every == 0 or stop:
             row = n_out
             out_t[n_out] = t
-            out_y[n_out, :] = y
-            out_tension[n_out, :] = w.tension
+            for j in range(y.size):  # element by element: a slice's assignment needs numba's runtime
+                out_y[n_out, j] = y[j]
+            for e in range(n - 1):
+                out_tension[n_out, e] = w.tension[e]
             n_out += 1
         if stop:
             if stop_mode == STOP_AT_REST:
