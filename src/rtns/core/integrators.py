@@ -478,11 +478,9 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
         end, correction = w.k1, w.k3
         # the held branches' change is kicked in here: its work at the mean of the velocities either side
         booked = 0.25 * dt * _held_branch_change_power(model, y, kind, branch, w)
+        booked -= _prediction_damping_work(w.dof_mass, y, predicted, opening, slow, 0.5 * dt)
         for j in range(ndof):
             prediction = 0.5 * dt * opening[j] * slow[ndof + j]
-            # the damping's impulse came between the prediction and its undoing, which then do not cancel in
-            # kinetic energy: by m·δ·Δv_damping
-            booked -= w.dof_mass[j] * (y[ndof + j] - predicted[j]) * prediction
             correction[j] = 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j]) - prediction
             y[ndof + j] += correction[j]
         energy[P_DAMPING] += booked + 0.25 * dt * _held_branch_change_power(model, y, kind, branch, w)
@@ -494,6 +492,19 @@ def verlet_step(model, t, dt, substeps, y, kind, peak, branch, parts, latches, w
             y[ndof + j] += 0.5 * dt * (end[ndof + j] - k2[ndof + j] - closing[j] * slow[ndof + j])
     energy[P_ELASTIC] += w.work[0]
     energy[P_DAMPING] -= w.work[1]
+
+
+@njit(cache=True, fastmath=FAST_MATH, **WITHOUT_RUNTIME)
+def _prediction_damping_work(dof_mass, y, predicted, opening, slow, half_dt):
+    """Σ m·Δv·δ over the coordinates, with Δv the damping's impulse since the prediction (the velocities of y
+    less ``predicted``) and δ = ½dt·a_s(t) the predicted kick (``opening`` its weights): the damping's impulse
+    came between the prediction and its undoing, which then do not cancel in kinetic energy. A sum that only
+    books energy, so fast-math may reorder it."""
+    ndof = y.size // 2
+    total = 0.0
+    for j in range(ndof):
+        total += dof_mass[j] * (y[ndof + j] - predicted[j]) * half_dt * opening[j] * slow[ndof + j]
+    return total
 
 
 @njit(cache=True, **WITHOUT_RUNTIME)
