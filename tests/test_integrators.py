@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -271,8 +272,6 @@ def test_one_evaluation_a_step_books_an_undamped_chains_work_as_two_do():
 def _increfs(dispatcher, name, past_entry):
     """NRT_incref calls in function ``name``'s own body in a compiled dispatcher's LLVM IR (``past_entry``:
     outside its entry block)."""
-    import re
-
     ir = dispatcher.inspect_llvm(dispatcher.signatures[0])
     bodies = re.split(r"\ndefine [^\n]*?@(\"?[\w.$]+\"?)\(", ir)
     for symbol, body in zip(bodies[1::2], bodies[2::2]):
@@ -286,7 +285,7 @@ def _increfs(dispatcher, name, past_entry):
 def test_a_step_counts_no_array_references():
     """Numba's runtime counts an array's references (an atomic add, then a subtract) where its IR binds the
     array to a new name and its pruning pass cannot pair the two, and on every call for every array passed.
-    An inlined power-booking helper that took the model and branched did that at every element and took 60 %
+    An inlined power-booking helper that took the model and branched did that at every element and took half
     of a flight's time, the calls another 19 % (docs/modelling-log.md, fourteenth session). Recompiled here:
     the element loops of the evaluation and of the power's move count references on entry only even with the
     runtime on, and a Verlet step, compiled as shipped (without the runtime), counts none."""
